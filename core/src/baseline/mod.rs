@@ -1,0 +1,4 @@
+//! Reference samplers used as baselines and in tests.
+
+mod density;
+mod uniform;

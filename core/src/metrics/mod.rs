@@ -1,0 +1,4 @@
+//! Density reproduction metrics (METRICS.md §4).
+
+mod blur;
+mod cells;

@@ -1,0 +1,268 @@
+//! Point files: CSV (text) and a compact versioned binary format.
+//!
+//! # CSV
+//! A header line whose first two fields are `x` and `y` (more columns allowed and ignored when
+//! reading), then one point per line. Blank lines are skipped; a line starting with `#` is a
+//! comment. Numbers are written with enough digits to round-trip f64 exactly.
+//!
+//! # Binary (`.thp`)
+//! For millions of points. All integers and floats little-endian:
+//!
+//! ```text
+//! offset  size      field
+//! 0       8         magic  b"TRIHEXPT"
+//! 8       4         format version (u32) = 1
+//! 12      4         C: f64 values per point (u32, ≥ 2; the first two are x, y)
+//! 16      8         count of points (u64)
+//! 24      4         L: length of the column-name block (u32)
+//! 28      L         column names, UTF-8, comma-separated (C names)
+//! 28+L    8·C·count values, point-major
+//! end−4   4         CRC-32 (IEEE) of every byte before it
+//! ```
+//!
+//! Files are detected by their magic, not by their extension. Writers write to a temporary file
+//! next to the target and rename it, so a failed write never leaves a partial file.
+
+use std::fs;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use crate::DVec2;
+
+/// Magic bytes opening a binary point file.
+const MAGIC: &[u8; 8] = b"TRIHEXPT";
+/// Current binary format version.
+const VERSION: u32 = 1;
+
+/// Errors reading or writing point files. Each names the file and, for text, the line (1-based).
+#[derive(Debug, thiserror::Error)]
+pub enum PointFileError {
+    /// The file could not be opened, read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: io::Error,
+    },
+    /// The file has no content.
+    #[error("{path}: empty file (expected a header line starting with `x,y`)")]
+    Empty {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The first line is not a header starting with `x,y`.
+    #[error("{path}:{line}: expected a header line starting with `x,y`, found {found:?}")]
+    NoHeader {
+        /// The file.
+        path: PathBuf,
+        /// Line number (1-based).
+        line: usize,
+        /// What the line held (shortened).
+        found: String,
+    },
+    /// A row is malformed: too few fields, a field that is not a number, or NaN/infinite.
+    #[error("{path}:{line}: {message}")]
+    BadRow {
+        /// The file.
+        path: PathBuf,
+        /// Line number (1-based).
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The file holds no points.
+    #[error("{path}: no points (header only)")]
+    NoPoints {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A binary file is damaged or of an unknown version.
+    #[error("{path}: damaged binary point file: {message}")]
+    Binary {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A point read from a file together with the line it came from (0 for binary files).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SourcedPoint {
+    /// The point, in domain units.
+    pub p: DVec2,
+    /// 1-based line number in a CSV file; the 1-based point index in a binary file.
+    pub line: usize,
+}
+
+/// Reads the points of a CSV or binary point file, in file order.
+///
+/// Every coordinate must be finite; an empty set is an error. Checking that the points lie in a
+/// domain is the caller's job (see [`crate::points::Domain::contains`]); use
+/// [`read_points_sourced`] to report the offending line.
+pub fn read_points(path: &Path) -> Result<Vec<DVec2>, PointFileError> {
+    Ok(read_points_sourced(path)?.into_iter().map(|s| s.p).collect())
+}
+
+/// Like [`read_points`], keeping each point's line (CSV) or index (binary) for error messages.
+pub fn read_points_sourced(path: &Path) -> Result<Vec<SourcedPoint>, PointFileError> {
+    let io_err = |source| PointFileError::Io { path: path.to_owned(), source };
+    let bytes = fs::read(path).map_err(io_err)?;
+    let points =
+        if bytes.starts_with(MAGIC) { parse_binary(path, &bytes)? } else { parse_csv(path, &bytes)? };
+    if points.is_empty() {
+        return Err(PointFileError::NoPoints { path: path.to_owned() });
+    }
+    Ok(points)
+}
+
+fn parse_csv(path: &Path, bytes: &[u8]) -> Result<Vec<SourcedPoint>, PointFileError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
+        PointFileError::BadRow { path: path.to_owned(), line, message: "not valid UTF-8 text".into() }
+    })?;
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim()));
+    let mut lines = lines.by_ref().filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let Some((hline, header)) = lines.next() else {
+        return Err(PointFileError::Empty { path: path.to_owned() });
+    };
+    let mut fields = header.split(',').map(str::trim);
+    if !(fields.next() == Some("x") && fields.next() == Some("y")) {
+        let found: String = header.chars().take(40).collect();
+        return Err(PointFileError::NoHeader { path: path.to_owned(), line: hline, found });
+    }
+    let mut points = Vec::new();
+    for (line, row) in lines {
+        let bad = |message: String| PointFileError::BadRow { path: path.to_owned(), line, message };
+        let mut f = row.split(',').map(str::trim);
+        let mut coord = |name: &str| -> Result<f64, PointFileError> {
+            let s = f.next().ok_or_else(|| bad(format!("missing {name} value")))?;
+            let v: f64 = s.parse().map_err(|_| bad(format!("{name} value {s:?} is not a number")))?;
+            if !v.is_finite() {
+                return Err(bad(format!("{name} value {s:?} is not finite")));
+            }
+            Ok(v)
+        };
+        let x = coord("x")?;
+        let y = coord("y")?;
+        points.push(SourcedPoint { p: DVec2::new(x, y), line });
+    }
+    Ok(points)
+}
+
+fn parse_binary(path: &Path, bytes: &[u8]) -> Result<Vec<SourcedPoint>, PointFileError> {
+    let bad = |message: String| PointFileError::Binary { path: path.to_owned(), message };
+    if bytes.len() < 32 {
+        return Err(bad(format!("{} bytes is shorter than the header", bytes.len())));
+    }
+    let (body, crc) = bytes.split_at(bytes.len() - 4);
+    let stored = u32::from_le_bytes(crc.try_into().expect("4 bytes"));
+    let actual = crc32fast::hash(body);
+    if stored != actual {
+        return Err(bad(format!("checksum mismatch (stored {stored:08x}, computed {actual:08x})")));
+    }
+    let u32_at = |o: usize| u32::from_le_bytes(body[o..o + 4].try_into().expect("4 bytes"));
+    let version = u32_at(8);
+    if version != VERSION {
+        return Err(bad(format!("format version {version} is not supported (this build reads {VERSION})")));
+    }
+    let columns = u32_at(12) as usize;
+    if columns < 2 {
+        return Err(bad(format!("{columns} columns per point, need at least 2 (x, y)")));
+    }
+    let count = u64::from_le_bytes(body[16..24].try_into().expect("8 bytes"));
+    let names_len = u32_at(24) as usize;
+    let data_start = 28usize.checked_add(names_len).ok_or_else(|| bad("name block too long".into()))?;
+    let expected = (count as u128) * (columns as u128) * 8 + data_start as u128;
+    if expected != body.len() as u128 {
+        return Err(bad(format!(
+            "{count} points of {columns} values need {expected} bytes, file has {}",
+            body.len()
+        )));
+    }
+    let data = &body[data_start..];
+    let mut points = Vec::with_capacity(count as usize);
+    for (i, rec) in data.chunks_exact(8 * columns).enumerate() {
+        let x = f64::from_le_bytes(rec[0..8].try_into().expect("8 bytes"));
+        let y = f64::from_le_bytes(rec[8..16].try_into().expect("8 bytes"));
+        if !(x.is_finite() && y.is_finite()) {
+            return Err(bad(format!("point {} has a non-finite coordinate ({x}, {y})", i + 1)));
+        }
+        points.push(SourcedPoint { p: DVec2::new(x, y), line: i + 1 });
+    }
+    Ok(points)
+}
+
+/// Writes `path` through a temporary file in the same folder, renamed into place on success.
+pub(crate) fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<fs::File>) -> io::Result<()>,
+) -> Result<(), PointFileError> {
+    let io_err = |source| PointFileError::Io { path: path.to_owned(), source };
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().ok_or_else(|| io_err(io::Error::other("not a file path")))?;
+    let tmp = dir.join(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
+    let result = (|| {
+        let mut w = BufWriter::new(fs::File::create(&tmp)?);
+        write(&mut w)?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.map_err(io_err)
+}
+
+/// Writes a CSV point file. `columns` names the columns (the first two must be `x`, `y`);
+/// `rows` yields one slice of `columns.len()` values per point. Values are written in the
+/// shortest form that round-trips exactly.
+pub fn write_points_csv<'a>(
+    path: &Path,
+    columns: &[&str],
+    rows: impl IntoIterator<Item = &'a [f64]>,
+) -> Result<(), PointFileError> {
+    assert!(columns.len() >= 2 && columns[0] == "x" && columns[1] == "y", "columns must start with x, y");
+    write_atomically(path, |w| {
+        writeln!(w, "{}", columns.join(","))?;
+        for row in rows {
+            let mut first = true;
+            for v in row {
+                if !first {
+                    w.write_all(b",")?;
+                }
+                first = false;
+                write!(w, "{v}")?;
+            }
+            w.write_all(b"\n")?;
+        }
+        Ok(())
+    })
+}
+
+/// Writes a binary point file (format described in the module doc).
+pub fn write_points_binary<'a>(
+    path: &Path,
+    columns: &[&str],
+    rows: impl ExactSizeIterator<Item = &'a [f64]>,
+) -> Result<(), PointFileError> {
+    assert!(columns.len() >= 2 && columns[0] == "x" && columns[1] == "y", "columns must start with x, y");
+    let names = columns.join(",");
+    let mut buf = Vec::with_capacity(32 + names.len() + rows.len() * columns.len() * 8);
+    buf.extend_from_slice(MAGIC);
+    buf.extend_from_slice(&VERSION.to_le_bytes());
+    buf.extend_from_slice(&(columns.len() as u32).to_le_bytes());
+    buf.extend_from_slice(&(rows.len() as u64).to_le_bytes());
+    buf.extend_from_slice(&(names.len() as u32).to_le_bytes());
+    buf.extend_from_slice(names.as_bytes());
+    for row in rows {
+        assert_eq!(row.len(), columns.len(), "row length must match the columns");
+        for v in row {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let crc = crc32fast::hash(&buf);
+    buf.extend_from_slice(&crc.to_le_bytes());
+    write_atomically(path, |w| w.write_all(&buf))
+}
