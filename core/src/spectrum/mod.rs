@@ -15,4 +15,5 @@ mod periodogram;
 mod radial;
 mod scalars;
 
-pub use periodogram::{Periodogram, periodogram_naive};
+pub use peak::{PeakAmplitude, max_peak_amplitude};
+pub use periodogram::{Method, Periodogram, periodogram, periodogram_naive};

@@ -80,3 +80,22 @@ pub fn periodogram_naive(sets: &[&[DVec2]], kmax: usize) -> Periodogram {
     }
     Periodogram { kmax, n: total_n / sets.len() as f64, realizations: sets.len(), power }
 }
+
+/// How to evaluate a periodogram.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Method {
+    /// The exact DFT at integer frequencies (phases reduced in f64).
+    Exact,
+    /// A fast approximation (gridding + FFT), tested against [`Method::Exact`].
+    Fast,
+    /// Exact when affordable, fast otherwise.
+    #[default]
+    Auto,
+}
+
+/// The averaged periodogram of `sets` (realizations on the unit torus) on the disk |k| ≤ kmax.
+pub fn periodogram(sets: &[&[DVec2]], kmax: usize, method: Method) -> Periodogram {
+    // TEMPORARY (development): the naive sum; replaced by the parallel exact DFT and the fast path.
+    let _ = method;
+    periodogram_naive(sets, kmax)
+}
