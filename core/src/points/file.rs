@@ -24,7 +24,7 @@
 //! next to the target and rename it, so a failed write never leaves a partial file.
 
 use std::fs;
-use std::io::{self, BufWriter, Write};
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use crate::DVec2;
@@ -194,25 +194,13 @@ fn parse_binary(path: &Path, bytes: &[u8]) -> Result<Vec<SourcedPoint>, PointFil
     Ok(points)
 }
 
-/// Writes `path` through a temporary file in the same folder, renamed into place on success.
-pub(crate) fn write_atomically(
+/// Writes through [`crate::atomic_write::write_atomically`], naming `path` in the error.
+fn write_atomically(
     path: &Path,
-    write: impl FnOnce(&mut BufWriter<fs::File>) -> io::Result<()>,
+    write: impl FnOnce(&mut std::io::BufWriter<fs::File>) -> io::Result<()>,
 ) -> Result<(), PointFileError> {
-    let io_err = |source| PointFileError::Io { path: path.to_owned(), source };
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| io_err(io::Error::other("not a file path")))?;
-    let tmp = dir.join(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
-    let result = (|| {
-        let mut w = BufWriter::new(fs::File::create(&tmp)?);
-        write(&mut w)?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result.map_err(io_err)
+    crate::atomic_write::write_atomically(path, write)
+        .map_err(|source| PointFileError::Io { path: path.to_owned(), source })
 }
 
 /// Writes a CSV point file. `columns` names the columns (the first two must be `x`, `y`);

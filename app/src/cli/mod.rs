@@ -1,0 +1,57 @@
+//! The command-line interface: argument definitions and dispatch to the subcommands.
+//!
+//! Every subcommand reports failure as one line on stderr and exit code 2 (clap's own usage
+//! errors also exit with 2).
+
+mod baseline;
+mod density_error;
+mod input;
+mod spectrum;
+
+use clap::{Parser, Subcommand};
+
+/// trihex: tile-based adaptive blue-noise sampling and stippling.
+#[derive(Parser, Debug)]
+#[command(name = "trihex", version, about, long_about = None)]
+pub struct Cli {
+    /// The subcommand; without one, trihex opens the app (for now: prints this help).
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Spectral analysis of point sets (several files are averaged as realizations).
+    Spectrum(spectrum::Args),
+    /// Reference point sets (white noise, jitter, dart throwing, lattices) to compare against.
+    Baseline(baseline::Args),
+    /// How well a point set reproduces the density of an image (cell error, z-scores, PSNR/SSIM).
+    DensityError(density_error::Args),
+}
+
+/// Runs one subcommand.
+pub fn run(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Spectrum(args) => spectrum::run(&args),
+        Command::DensityError(args) => density_error::run(&args),
+        Command::Baseline(args) => baseline::run(&args),
+    }
+}
+
+/// An error and its causes on one line, `outer: inner: …`, without repeating a cause that the
+/// outer message already contains.
+pub fn one_line(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let s = cause.to_string().replace('\n', " ");
+        if out.contains(&s) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&s);
+    }
+    out
+}

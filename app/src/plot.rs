@@ -1,0 +1,108 @@
+//! PNG plots of radial spectra (plotters, bitmap backend, embedded font).
+
+use std::path::Path;
+use std::sync::Once;
+
+use anyhow::{Context, Result};
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use trihex::spectrum::RadialCurve;
+
+/// Plot size in pixels.
+const SIZE: (u32, u32) = (1000, 800);
+/// Family name under which the embedded font is registered with plotters.
+const FONT: &str = "sans-serif";
+
+/// Registers the embedded font once (plotters' ab_glyph backend has no system font lookup).
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The bytes are a valid TrueType font shipped with egui's default fonts.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT);
+    });
+}
+
+/// Colours for the reference curves, in order.
+const REF_COLOURS: [RGBColor; 6] = [
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
+];
+
+/// Draws radial power (top) and anisotropy (bottom) of `curve` with `refs` overlaid, against
+/// f/√N, and writes a PNG at `path` (through a temporary file).
+pub fn radial_png(path: &Path, title: &str, curve: &RadialCurve, refs: &[RadialCurve]) -> Result<()> {
+    register_font();
+    let (w, h) = SIZE;
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
+        root.fill(&WHITE)?;
+        let (top, bottom) = root.split_vertically(h * 3 / 5);
+        let fmax = curve.f_over_sqrt_n.last().copied().unwrap_or(1.0) + 0.1;
+        let finite_max =
+            |c: &RadialCurve| c.power.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+        let pmax = refs.iter().map(finite_max).fold(finite_max(curve), f64::max).clamp(1.5, 100.0) * 1.08;
+        let mut power = ChartBuilder::on(&top)
+            .caption(format!("Radial power spectrum: {title}"), (FONT, 22))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..fmax, 0.0..pmax)?;
+        power
+            .configure_mesh()
+            .x_desc("f / √N")
+            .y_desc("power (white noise = 1)")
+            .label_style((FONT, 15))
+            .draw()?;
+        let aniso_vals = std::iter::once(curve).chain(refs).flat_map(|c| c.anisotropy_db.iter().copied());
+        let (amin, amax) = aniso_vals
+            .filter(|v| v.is_finite())
+            .fold((-10.0f64, 5.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let mut aniso = ChartBuilder::on(&bottom)
+            .caption("Anisotropy", (FONT, 18))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..fmax, (amin.max(-40.0) - 1.0)..(amax.min(40.0) + 1.0))?;
+        aniso.configure_mesh().x_desc("f / √N").y_desc("dB").label_style((FONT, 15)).draw()?;
+
+        let series = |c: &RadialCurve, values: &[f64]| -> Vec<(f64, f64)> {
+            c.f_over_sqrt_n
+                .iter()
+                .zip(values)
+                .filter(|(f, v)| f.is_finite() && v.is_finite())
+                .map(|(f, v)| (*f, *v))
+                .collect()
+        };
+        for (i, r) in refs.iter().enumerate() {
+            let colour = REF_COLOURS[i % REF_COLOURS.len()];
+            power
+                .draw_series(LineSeries::new(series(r, &r.power), colour.stroke_width(2)))?
+                .label(r.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            aniso.draw_series(LineSeries::new(series(r, &r.anisotropy_db), colour.stroke_width(2)))?;
+        }
+        power
+            .draw_series(LineSeries::new(series(curve, &curve.power), BLACK.stroke_width(2)))?
+            .label(curve.label.clone())
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        aniso.draw_series(LineSeries::new(series(curve, &curve.anisotropy_db), BLACK.stroke_width(2)))?;
+        power
+            .configure_series_labels()
+            .label_font((FONT, 15))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()?;
+        root.present()?;
+    }
+    let img = image::RgbImage::from_raw(w, h, buf).context("plot buffer has the wrong size")?;
+    let mut encoded = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut encoded), image::ImageFormat::Png)?;
+    trihex::atomic_write::write_atomically(path, |f| std::io::Write::write_all(f, &encoded))?;
+    Ok(())
+}

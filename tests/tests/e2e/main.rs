@@ -1,0 +1,5 @@
+//! End-to-end tests of the `trihex` command line (one integration-test binary).
+
+mod baseline_cli;
+mod density_error_cli;
+mod spectrum_cli;
