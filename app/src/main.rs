@@ -17,7 +17,8 @@ fn main() -> ExitCode {
         Err(e) => {
             // Usage errors on one line, like every other error; `--help` has the details.
             let text = e.to_string();
-            let paragraph: Vec<&str> = text.lines().take_while(|l| !l.trim().is_empty()).map(str::trim).collect();
+            let paragraph: Vec<&str> =
+                text.lines().take_while(|l| !l.trim().is_empty()).map(str::trim).collect();
             let message = paragraph.join(" ");
             eprintln!("trihex: error: {} (see `trihex --help`)", message.trim_start_matches("error: "));
             return ExitCode::from(2);

@@ -8,7 +8,7 @@ use clap::ValueEnum;
 use trihex::DVec2;
 use trihex::baseline;
 use trihex::density::{ImageLimits, load_darkness};
-use trihex::points::write_points_csv;
+use trihex::points::{write_points_binary, write_points_csv};
 
 /// Largest point count accepted (16 bytes a point in memory, about 40 bytes a line on disk).
 const MAX_POINTS: usize = 100_000_000;
@@ -49,7 +49,7 @@ pub struct Args {
     /// With --density: sample brightness instead of darkness.
     #[arg(long, requires = "density")]
     invert: bool,
-    /// Output CSV point file.
+    /// Output point file: CSV, or the binary format when the name ends in `.thp`.
     #[arg(short = 'o', long = "output", value_name = "OUT.csv")]
     output: PathBuf,
 }
@@ -60,7 +60,11 @@ pub fn run(args: &Args) -> Result<()> {
         bail!("-n 0: a point set needs at least one point");
     }
     if args.count > MAX_POINTS {
-        bail!("-n {}: more than {MAX_POINTS} points (would need {} MiB)", args.count, (args.count * 16) >> 20);
+        bail!(
+            "-n {}: more than {MAX_POINTS} points (would need {} MiB)",
+            args.count,
+            (args.count * 16) >> 20
+        );
     }
     let side = (args.count as f64).sqrt().round().max(1.0) as usize;
     let points: Vec<DVec2> = match (&args.density, args.kind) {
@@ -93,6 +97,11 @@ pub fn run(args: &Args) -> Result<()> {
         }
     };
     let rows: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
-    write_points_csv(&args.output, &["x", "y"], rows.iter().map(|r| r.as_slice()))?;
+    let rows = rows.iter().map(|r| r.as_slice());
+    if args.output.extension().is_some_and(|e| e == "thp") {
+        write_points_binary(&args.output, &["x", "y"], rows)?;
+    } else {
+        write_points_csv(&args.output, &["x", "y"], rows)?;
+    }
     Ok(())
 }

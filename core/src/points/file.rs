@@ -254,3 +254,96 @@ pub fn write_points_binary<'a>(
     buf.extend_from_slice(&crc.to_le_bytes());
     write_atomically(path, |w| w.write_all(&buf))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scratch folder removed on drop.
+    struct Scratch(PathBuf);
+    impl Scratch {
+        fn new(tag: &str) -> Self {
+            let p = std::env::temp_dir().join(format!("trihex-points-{tag}-{}", std::process::id()));
+            fs::create_dir_all(&p).unwrap();
+            Scratch(p)
+        }
+    }
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = fs::remove_dir_all(&self.0);
+        }
+    }
+
+    fn sample_rows() -> Vec<[f64; 3]> {
+        vec![[0.1, 0.2, 1.0], [0.30000000000000004, 1e-300, 2.0], [0.999999999999, 0.5, 3.0]]
+    }
+
+    #[test]
+    fn csv_and_binary_round_trip_exactly() {
+        let dir = Scratch::new("rt");
+        let rows = sample_rows();
+        let csv = dir.0.join("p.csv");
+        let bin = dir.0.join("p.thp");
+        write_points_csv(&csv, &["x", "y", "r"], rows.iter().map(|r| r.as_slice())).unwrap();
+        write_points_binary(&bin, &["x", "y", "r"], rows.iter().map(|r| r.as_slice())).unwrap();
+        let expect: Vec<DVec2> = rows.iter().map(|r| DVec2::new(r[0], r[1])).collect();
+        assert_eq!(read_points(&csv).unwrap(), expect);
+        assert_eq!(read_points(&bin).unwrap(), expect);
+        let lines: Vec<usize> = read_points_sourced(&csv).unwrap().iter().map(|s| s.line).collect();
+        assert_eq!(lines, vec![2, 3, 4]);
+    }
+
+    #[test]
+    fn damaged_binary_files_are_refused() {
+        let dir = Scratch::new("dmg");
+        let bin = dir.0.join("p.thp");
+        let rows = sample_rows();
+        write_points_binary(&bin, &["x", "y", "r"], rows.iter().map(|r| r.as_slice())).unwrap();
+        let good = fs::read(&bin).unwrap();
+        // Control: the untouched file reads.
+        assert!(read_points(&bin).is_ok());
+        // A flipped bit in the data, a truncation, and a future version.
+        let mut flipped = good.clone();
+        flipped[40] ^= 1;
+        let truncated = good[..good.len() - 9].to_vec();
+        let mut future = good.clone();
+        future[8] = 2;
+        let n = future.len();
+        let crc = crc32fast::hash(&future[..n - 4]).to_le_bytes();
+        future[n - 4..].copy_from_slice(&crc);
+        for (bytes, needle) in [(flipped, "checksum"), (truncated, "checksum"), (future, "version 2")] {
+            fs::write(&bin, bytes).unwrap();
+            let e = read_points(&bin).unwrap_err().to_string();
+            assert!(e.contains(needle) && e.contains("p.thp"), "{e}");
+        }
+    }
+
+    #[test]
+    fn csv_errors_name_the_line() {
+        let dir = Scratch::new("csv");
+        let cases = [
+            ("", "empty file"),
+            ("a,b\n1,2\n", ":1:"),
+            ("x,y\n0.1,0.2\n\n# comment\n0.1,zz\n", ":5:"),
+            ("x,y\n0.1\n", ":2: missing y"),
+            ("x,y\nnan,0.1\n", ":2: x value \"nan\" is not finite"),
+            ("x,y\n", "no points"),
+        ];
+        for (text, needle) in cases {
+            let p = dir.0.join("c.csv");
+            fs::write(&p, text).unwrap();
+            let e = read_points(&p).unwrap_err().to_string();
+            assert!(e.contains(needle), "{text:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn failed_writes_leave_no_file() {
+        let dir = Scratch::new("fail");
+        let target = dir.0.join("missing-folder").join("p.csv");
+        let rows = sample_rows();
+        assert!(write_points_csv(&target, &["x", "y", "r"], rows.iter().map(|r| r.as_slice())).is_err());
+        assert!(!target.exists());
+        assert_eq!(fs::read_dir(&dir.0).unwrap().count(), 0, "a temporary file was left behind");
+    }
+}

@@ -178,3 +178,18 @@ fn bad_arguments_are_refused() {
     assert!(stderr(&o).contains("ref.csv:1"), "{}", stderr(&o));
     assert!(!dir.path().join("p.png").exists(), "a failed run left a plot behind");
 }
+
+#[test]
+fn binary_point_files_give_the_same_spectrum_as_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("w.csv");
+    let bin = dir.path().join("w.thp");
+    for out in [&csv, &bin] {
+        let o = trihex(&["baseline", "white", "-n", "500", "--seed", "9", "-o", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert!(!std::fs::read(&bin).unwrap().starts_with(b"x,y"), "the .thp file is not binary");
+    let a = json_of(&["spectrum", csv.to_str().unwrap(), "--json"]);
+    let b = json_of(&["spectrum", bin.to_str().unwrap(), "--json"]);
+    assert_eq!(a, b);
+}
