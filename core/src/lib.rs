@@ -5,19 +5,27 @@
 //! (SIGGRAPH 2014).
 //!
 //! Modules, one concept each:
+//! - [`atomic_write`]: files written to a temporary name and renamed.
 //! - [`points`]: point sets and the point-file formats (CSV, binary), with the domain convention.
 //! - [`density`]: density fields sampled from images.
 //! - [`spectrum`]: Fourier analysis of point sets (periodogram, radial power, anisotropy,
 //!   scalars, peak amplitude, pair correlation, spacing statistics).
 //! - [`metrics`]: how well a point set reproduces a density (cell error, z-scores, PSNR/SSIM).
+//! - [`lattice`]: integer topology of the hexagonal hierarchy (cells as Eisenstein integers,
+//!   subdivision α = n + (n−1)ω, parents, children, classes, level-0 positions).
+//! - [`tiling`]: tiles on the lattice: border shuffling (edge-modifier triplets, irregular
+//!   hextiles) and their validation.
 //! - [`baseline`]: reference samplers (white noise, jitter, dart throwing, lattices) used as
 //!   baselines and in tests.
 
+pub mod atomic_write;
 pub mod baseline;
 pub mod density;
+pub mod lattice;
 pub mod metrics;
 pub mod points;
 pub mod spectrum;
+pub mod tiling;
 
 /// A 2D point or vector in f64 domain units (the unit of the domain it lives in).
 pub use glam::DVec2;
