@@ -49,12 +49,6 @@ pub fn run(args: &Args) -> Result<()> {
         let curve = metrics::blur_curve(&points, &density, &args.blur)?;
         json["blur"] = serde_json::to_value(&curve)?;
     }
-    if args.json {
-        println!("{json}");
-    } else if let Some(map) = json.as_object() {
-        for (key, value) in map {
-            println!("{key:>10}  {value}");
-        }
-    }
+    super::print_object(&json, args.json);
     Ok(())
 }

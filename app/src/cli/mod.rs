@@ -39,6 +39,20 @@ pub fn run(command: Command) -> anyhow::Result<()> {
     }
 }
 
+/// Prints a JSON object either as one line of JSON (`as_json`) or as an aligned
+/// `key  value` table, one key a line, in the object's order.
+pub fn print_object(value: &serde_json::Value, as_json: bool) {
+    match value.as_object() {
+        Some(map) if !as_json => {
+            let width = map.keys().map(|k| k.chars().count()).max().unwrap_or(0);
+            for (key, v) in map {
+                println!("{key:>width$}  {v}");
+            }
+        }
+        _ => println!("{value}"),
+    }
+}
+
 /// An error and its causes on one line, `outer: inner: …`, without repeating a cause that the
 /// outer message already contains.
 pub fn one_line(e: &anyhow::Error) -> String {

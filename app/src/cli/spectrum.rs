@@ -101,13 +101,6 @@ pub fn run(args: &Args) -> Result<()> {
         let title = format!("N = {:.0}, {} realization(s)", report.summary.n, report.summary.realizations);
         plot::radial_png(path, &title, &curve, &refs).with_context(|| format!("{}", path.display()))?;
     }
-    let json = serde_json::to_value(&report.summary)?;
-    if args.json {
-        println!("{json}");
-    } else if let Some(map) = json.as_object() {
-        for (key, value) in map {
-            println!("{key:>20}  {value}");
-        }
-    }
+    super::print_object(&serde_json::to_value(&report.summary)?, args.json);
     Ok(())
 }

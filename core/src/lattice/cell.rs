@@ -196,6 +196,17 @@ impl Cell {
     }
 }
 
+/// The hex ball of radius `radius` around the origin: every cell with hex distance ≤ `radius`,
+/// in (q, r) lexicographic order; 3·radius·(radius + 1) + 1 cells (none for a negative radius).
+///
+/// Panics if `radius` exceeds the coordinate range (callers use small radii).
+pub fn hex_ball(radius: i64) -> impl Iterator<Item = Cell> {
+    (-radius..=radius)
+        .flat_map(move |q| (-radius..=radius).map(move |r| (q, r)))
+        .filter(move |&(q, r)| (q + r).abs() <= radius)
+        .map(|(q, r)| Cell::new(q, r))
+}
+
 impl TryFrom<(i64, i64)> for Cell {
     type Error = LatticeError;
     fn try_from((q, r): (i64, i64)) -> Result<Cell, LatticeError> {

@@ -30,7 +30,7 @@ mod cell;
 mod frame;
 mod subdivision;
 
-pub use cell::Cell;
+pub use cell::{Cell, hex_ball};
 pub use frame::{LEVEL0_ERROR_ULPS, LevelFrame};
 pub use subdivision::{CellClass, Subdivision, max_level};
 

@@ -372,17 +372,8 @@ mod tests {
 
     use super::*;
 
-    /// The digit ball enumerated directly (no tables), in (q, r) order.
     fn ball(radius: i64) -> Vec<Cell> {
-        let mut v = Vec::new();
-        for q in -radius..=radius {
-            for r in -radius..=radius {
-                if (q + r).abs() <= radius {
-                    v.push(Cell::new(q, r));
-                }
-            }
-        }
-        v
+        crate::lattice::hex_ball(radius).collect()
     }
 
     /// Independent slow reference for the decomposition w = α·z + d: round the exact rational

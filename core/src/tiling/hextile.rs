@@ -501,15 +501,7 @@ mod tests {
     use crate::tiling::{HextileDefect, RegionDefect, admissible_triplets};
 
     fn ball(radius: i64) -> Vec<Cell> {
-        let mut v = Vec::new();
-        for q in -radius..=radius {
-            for r in -radius..=radius {
-                if (q + r).abs() <= radius {
-                    v.push(Cell::new(q, r));
-                }
-            }
-        }
-        v
+        crate::lattice::hex_ball(radius).collect()
     }
 
     /// Cells of the regular hextile of `x` adjacent to the regular hextile of `y`.

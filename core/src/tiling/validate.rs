@@ -4,7 +4,7 @@
 use std::fmt;
 
 use super::{Hextiling, TilingError};
-use crate::lattice::Cell;
+use crate::lattice::{Cell, hex_ball};
 
 /// Why a set of cells is not a simply connected region (a topological disc).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -170,14 +170,6 @@ pub struct ValidationReport {
     pub cells: usize,
 }
 
-/// Hex ball of radius `radius` around the origin.
-fn ball(radius: i64) -> impl Iterator<Item = Cell> {
-    (-radius..=radius)
-        .flat_map(move |q| (-radius..=radius).map(move |r| (q, r)))
-        .filter(move |&(q, r)| (q + r).abs() <= radius)
-        .map(|(q, r)| Cell::new(q, r))
-}
-
 impl Hextiling {
     /// Checks Lemma 1's promises on this tiling, for every class and across a region that
     /// holds every class with all its neighbours (hence, by periodicity of the pattern, for
@@ -214,7 +206,7 @@ impl Hextiling {
         let radius = i64::from(s.n()) + 1;
         let mut laid = Vec::new();
         let mut hextiles = 0;
-        for z in ball(radius) {
+        for z in hex_ball(radius) {
             hextiles += 1;
             for w in self.irregular_hextile(z)? {
                 let p = self.irregular_parent(w);
@@ -234,7 +226,7 @@ impl Hextiling {
             owner.data[i] = Some(z);
         }
         let mut cells = 0;
-        for z in ball(radius - 1) {
+        for z in hex_ball(radius - 1) {
             for w in s.children(z)? {
                 if owner.index(w).and_then(|i| owner.data[i]).is_none() {
                     return Err(TilingError::Uncovered { cell: w });
