@@ -230,7 +230,28 @@ pub enum ShuffleMode {
     /// The pattern recovered from the authors' talk figure ([`talk_figure_triplets`]);
     /// λ = 37 only (else [`TilingError::PatternNeedsLambda`]).
     TalkFigure,
+    /// The project's default, what every shipped rule library uses: for n ≥ 3
+    /// `Random { candidates: TripletCandidates::default(), seed }`; for n = 2 (λ = 7), where
+    /// that draws ("10", "10", "10") for every class and leaves 42 of the 77 trihex shapes
+    /// untileable by trihexes, the triplet ("10", "10", "10") on classes 0, 2 and 5 and the
+    /// trivial one elsewhere (every polyhex shape m = 1..4 is then tileable, tested; the seed
+    /// is unused).
+    Standard {
+        /// The seed of the random draw (n ≥ 3).
+        seed: u64,
+    },
 }
+
+impl ShuffleMode {
+    /// The modifier seed of the shipped libraries.
+    pub const STANDARD_SEED: u64 = 1;
+
+    /// `Standard { seed: STANDARD_SEED }`.
+    pub const STANDARD: ShuffleMode = ShuffleMode::Standard { seed: ShuffleMode::STANDARD_SEED };
+}
+
+/// Classes shuffled by [`ShuffleMode::Standard`] for n = 2 (bit c set: class c).
+const STANDARD_N2_CLASSES: u32 = 0b010_0101;
 
 /// The irregular hextile of one class: λ level-(k+1) cells as offsets from the regular
 /// centre cell α·z of its level-k hex z.
@@ -303,6 +324,17 @@ impl Hextiling {
                     .map(|_| pool[((u128::from(rng.next_u64()) * pool.len() as u128) >> 64) as usize])
                     .collect();
                 Hextiling::from_triplets(s, triplets)
+            }
+            ShuffleMode::Standard { .. } if s.n() == 2 => {
+                let half = Triplet::parse("10", "10", "10")?;
+                let trivial = Triplet::trivial(2)?;
+                let pattern = (0..s.class_count())
+                    .map(|c| if STANDARD_N2_CLASSES >> c & 1 == 1 { half } else { trivial })
+                    .collect();
+                Hextiling::from_triplets(s, pattern)
+            }
+            ShuffleMode::Standard { seed } => {
+                Hextiling::new(s, ShuffleMode::Random { candidates: TripletCandidates::default(), seed })
             }
             ShuffleMode::TalkFigure => {
                 if s.lambda() != 37 {

@@ -8,9 +8,20 @@
 //!   irregular hextile".
 //! - [`validate`]: the checks behind Lemma 1 on our construction (λ cells, connected,
 //!   hole-free, an exact partition of the plane), run by every constructor and by tests.
+//! - [`polyhex`]: fixed polyhexes of m cells (orientations, reference cell, centroid cosets)
+//!   and the orientations × λ irregular polyhex shapes ([`ShapeId`]).
+//! - [`partition`]: discrete CCVT label swapping, partitioning a region into polyhexes.
+//! - [`rules`]: the subdivision rules (one partition of each shape into λ child polyhexes),
+//!   their generation, balanced selection, closure and validation.
+//! - [`ranks`]: the order of each rule's children (well-spread rank prefixes) and its
+//!   measurement.
 
 pub mod border;
 pub mod hextile;
+pub mod partition;
+pub mod polyhex;
+pub mod ranks;
+pub mod rules;
 pub mod validate;
 
 #[cfg(test)]
@@ -20,6 +31,16 @@ pub use border::{EdgeWord, Triplet, TripletCandidates, admissible_triplets, lemm
 pub use hextile::{
     HextileShape, Hextiling, OutgoingRow, Sequence, ShuffleMode, TriplePoint, outgoing_rows,
     owned_triple_point, talk_figure_triplets,
+};
+pub use partition::{CcvtParams, NoPartition, Partition, Region};
+pub use polyhex::{
+    FIXED_POLYHEX_COUNTS, IrregularPolyhex, MAX_POLYHEX_CELLS, Orientation, Polyhexes, ShapeId, ShapeSet,
+    canonical_form,
+};
+pub use ranks::{RankParams, RankScore, RankSpread, random_ranks, rank_children, rank_spread};
+pub use rules::{
+    Balance, Child, Rule, RuleDefect, RuleError, RuleLibrary, RuleParams, RulesReport, SelectionParams, Tile,
+    partition_defect,
 };
 pub use validate::{HextileDefect, RegionDefect, ValidationReport, region_defect};
 
