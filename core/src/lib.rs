@@ -7,14 +7,16 @@
 //! Modules, one concept each:
 //! - [`atomic_write`]: files written to a temporary name and renamed.
 //! - [`points`]: point sets and the point-file formats (CSV, binary), with the domain convention.
-//! - [`density`]: density fields sampled from images.
+//! - [`density`]: densities for sampling and measurement: the [`density::Density`] trait,
+//!   image densities with a user mapping and a max/sum pyramid, procedural densities.
 //! - [`spectrum`]: Fourier analysis of point sets (periodogram, radial power, anisotropy,
 //!   scalars, peak amplitude, pair correlation, spacing statistics).
 //! - [`metrics`]: how well a point set reproduces a density (cell error, z-scores, PSNR/SSIM).
 //! - [`lattice`]: integer topology of the hexagonal hierarchy (cells as Eisenstein integers,
 //!   subdivision α = n + (n−1)ω, parents, children, classes, level-0 positions).
-//! - [`tiling`]: tiles on the lattice: border shuffling (edge-modifier triplets, irregular
-//!   hextiles) and their validation.
+//! - [`tiling`]: tiles on the lattice: border shuffling (irregular hextiles), polyhex
+//!   subdivision rules and ranks, collared ids and structural indices, the shipped rule
+//!   libraries, and traversal with uniform centroid sampling.
 //! - [`baseline`]: reference samplers (white noise, jitter, dart throwing, lattices) used as
 //!   baselines and in tests.
 

@@ -5,8 +5,12 @@
 
 mod baseline;
 mod density_error;
+mod gen_rules;
 mod input;
+mod sample;
 mod spectrum;
+mod stats;
+mod tiles;
 
 use clap::{Parser, Subcommand};
 
@@ -28,6 +32,14 @@ pub enum Command {
     Baseline(baseline::Args),
     /// How well a point set reproduces the density of an image (cell error, z-scores, PSNR/SSIM).
     DensityError(density_error::Args),
+    /// Generates the rule library of one (λ, m, regular) key and writes it as a `.thr` file.
+    GenRules(gen_rules::Args),
+    /// Uniform samples of the unit square from the tile hierarchy (`--lut none`: tile centroids).
+    Sample(sample::Args),
+    /// The tiles of one level of a root's tree: an SVG drawing or the tile tree as CSV.
+    Tiles(tiles::Args),
+    /// The counts of one tiling system: triplets, shapes, rules, collared ids, index and LUT sizes.
+    Stats(stats::Args),
 }
 
 /// Runs one subcommand.
@@ -36,6 +48,10 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Spectrum(args) => spectrum::run(&args),
         Command::DensityError(args) => density_error::run(&args),
         Command::Baseline(args) => baseline::run(&args),
+        Command::GenRules(args) => gen_rules::run(&args),
+        Command::Sample(args) => sample::run(&args),
+        Command::Tiles(args) => tiles::run(&args),
+        Command::Stats(args) => stats::run(&args),
     }
 }
 

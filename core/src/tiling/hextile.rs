@@ -234,8 +234,13 @@ pub enum ShuffleMode {
     /// `Random { candidates: TripletCandidates::default(), seed }`; for n = 2 (λ = 7), where
     /// that draws ("10", "10", "10") for every class and leaves 42 of the 77 trihex shapes
     /// untileable by trihexes, the triplet ("10", "10", "10") on classes 0, 2 and 5 and the
-    /// trivial one elsewhere (every polyhex shape m = 1..4 is then tileable, tested; the seed
-    /// is unused).
+    /// trivial one elsewhere: every polyhex shape m = 1..4 is then tileable (tested) and the
+    /// substitution has one recurrent class. Known limitation: class 0 is the class of the
+    /// origin at every level, so the origin lies on a hextile border at every depth and the
+    /// sampling square of some λ = 7 roots has holes (see `traverse`). The masks that leave
+    /// class 0 unshuffled and stay tileable ({1, 3, 5} and {1, 2, 4} were tried) make the
+    /// substitution reducible (a recurrent shape outside the main class), which is worse.
+    /// The seed is unused.
     Standard {
         /// The seed of the random draw (n ≥ 3).
         seed: u64,

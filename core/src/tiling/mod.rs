@@ -15,23 +15,41 @@
 //!   their generation, balanced selection, closure and validation.
 //! - [`ranks`]: the order of each rule's children (well-spread rank prefixes) and its
 //!   measurement.
+//! - [`collar`]: collared tiles (shape + first ring), their closure under subdivision, and
+//!   the depth-l structural indices with their counts (supplement Table 2).
+//! - [`library_file`]: the versioned, checksummed binary format of a rule library.
+//! - [`shipped`]: the libraries the rest of trihex uses, one per (λ, m, regular) key, loaded
+//!   from the files embedded from `resources/rules` (generated for keys not shipped).
+//! - [`traverse`]: the root, the sampling square, depth-first traversal with culling, and
+//!   uniform centroid sampling.
 
 pub mod border;
+pub mod collar;
 pub mod hextile;
+pub mod library_file;
 pub mod partition;
 pub mod polyhex;
 pub mod ranks;
 pub mod rules;
+pub mod shipped;
+pub mod traverse;
 pub mod validate;
 
+#[cfg(test)]
+mod descent_tests;
 #[cfg(test)]
 mod reference_tests;
 
 pub use border::{EdgeWord, Triplet, TripletCandidates, admissible_triplets, lemma2_count};
+pub use collar::{
+    Collar, CollarAdjacency, CollarError, CollarId, CollarSet, Neighbor, RingDefect, SUPPLEMENT_TABLE2,
+    StructuralIndexCounts, Table2Entry, ring_defect, supplement_table2,
+};
 pub use hextile::{
     HextileShape, Hextiling, OutgoingRow, Sequence, ShuffleMode, TriplePoint, outgoing_rows,
     owned_triple_point, talk_figure_triplets,
 };
+pub use library_file::LibraryFileError;
 pub use partition::{CcvtParams, NoPartition, Partition, Region};
 pub use polyhex::{
     FIXED_POLYHEX_COUNTS, IrregularPolyhex, MAX_POLYHEX_CELLS, Orientation, Polyhexes, ShapeId, ShapeSet,
@@ -41,6 +59,11 @@ pub use ranks::{RankParams, RankScore, RankSpread, random_ranks, rank_children, 
 pub use rules::{
     Balance, Child, Rule, RuleDefect, RuleError, RuleLibrary, RuleParams, RulesReport, SelectionParams, Tile,
     partition_defect,
+};
+pub use shipped::{LibraryKey, library, shipped_keys};
+pub use traverse::{
+    Levels, Query, Rect, Root, ShapeBounds, TraversalStats, TraverseError, Traverser, UniformPlan, Visit,
+    sample_centroids, sample_centroids_with,
 };
 pub use validate::{HextileDefect, RegionDefect, ValidationReport, region_defect};
 

@@ -2,4 +2,7 @@
 
 mod baseline_cli;
 mod density_error_cli;
+mod sample_cli;
 mod spectrum_cli;
+mod stats_cli;
+mod tiles_cli;

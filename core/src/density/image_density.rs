@@ -1,0 +1,287 @@
+//! Image densities for the sampler: a mapped f32 pixel grid with its max/sum pyramid.
+
+use std::path::Path;
+
+use super::field::{Density, Rect};
+use super::mapping::{DensityMapping, Luminance};
+use super::mip::{MipPyramid, PixelRect};
+use super::{DensityError, ImageLimits};
+use crate::DVec2;
+use crate::points::Domain;
+
+/// A density given per pixel (piecewise constant), on the image domain of
+/// [`Domain::for_image`] (y up, row 0 at the top), with a [`MipPyramid`] for O(1) bounds.
+///
+/// Invariants: at least one pixel; every value finite, ≥ 0. `max_over` is exact-conservative
+/// (the maximum over every pixel a rectangle touches, rounded up to a block of pyramid texels).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageDensity {
+    domain: Domain,
+    /// Pixels per domain unit, M = max(W, H).
+    scale: f64,
+    mip: MipPyramid,
+}
+
+/// Decodes an image file into luminance Y ∈ [0, 1] per pixel (row 0 at the top), alpha
+/// composited over white. Any format and depth the `image` crate reads; decoder limits
+/// from `limits` (the error names the limit).
+pub fn load_luminance(
+    path: &Path,
+    luminance: Luminance,
+    limits: ImageLimits,
+) -> Result<(usize, usize, Vec<f32>), DensityError> {
+    let err = |message: String| DensityError::Image { path: path.display().to_string(), message };
+    let mut reader = image::ImageReader::open(path)
+        .map_err(|e| err(format!("cannot open image: {e}")))?
+        .with_guessed_format()
+        .map_err(|e| err(format!("cannot read image: {e}")))?;
+    let mut lim = image::Limits::default();
+    lim.max_image_width = Some(limits.max_side);
+    lim.max_image_height = Some(limits.max_side);
+    lim.max_alloc = Some(limits.max_alloc);
+    reader.limits(lim);
+    let img = reader.decode().map_err(|e| {
+        err(format!(
+            "cannot decode image: {e} (limits: {} pixels a side, {} MiB of decoder memory)",
+            limits.max_side,
+            limits.max_alloc >> 20
+        ))
+    })?;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w == 0 || h == 0 {
+        return Err(err(format!("image has no pixels ({w}×{h})")));
+    }
+    let rgba = img.into_rgba16();
+    let values = rgba
+        .pixels()
+        .map(|px| {
+            let [r, g, b, a] = px.0.map(|c| f64::from(c) / 65535.0);
+            let y = a * luminance.of_rgb(r, g, b) + (1.0 - a);
+            y.clamp(0.0, 1.0) as f32
+        })
+        .collect();
+    Ok((w, h, values))
+}
+
+impl ImageDensity {
+    /// Loads an image and maps it ([`DensityMapping`], validated first): blur (if any) on the
+    /// luminance, then the per-pixel mapping.
+    pub fn load(
+        path: &Path,
+        mapping: &DensityMapping,
+        limits: ImageLimits,
+    ) -> Result<ImageDensity, DensityError> {
+        mapping
+            .validate()
+            .map_err(|e| DensityError::Image { path: path.display().to_string(), message: e.to_string() })?;
+        let (w, h, y) = load_luminance(path, mapping.luminance, limits)?;
+        ImageDensity::from_luminance(w, h, y, mapping)
+    }
+
+    /// Maps a luminance grid (Y ∈ [0, 1], row 0 at the top) through `mapping`.
+    pub fn from_luminance(
+        width: usize,
+        height: usize,
+        mut luminance: Vec<f32>,
+        mapping: &DensityMapping,
+    ) -> Result<ImageDensity, DensityError> {
+        if width == 0 || height == 0 {
+            return Err(DensityError::Empty { width, height });
+        }
+        if luminance.len() != width * height {
+            return Err(DensityError::SizeMismatch { width, height, got: luminance.len() });
+        }
+        if mapping.blur_px > 0.0 {
+            let buf = image::ImageBuffer::<image::Luma<f32>, Vec<f32>>::from_raw(
+                width as u32,
+                height as u32,
+                luminance,
+            )
+            .ok_or(DensityError::Empty { width, height })?;
+            luminance = image::imageops::blur(&buf, mapping.blur_px as f32).into_raw();
+        }
+        let values = luminance.iter().map(|&y| mapping.map(f64::from(y)) as f32).collect();
+        ImageDensity::from_values(width, height, values)
+    }
+
+    /// A density from per-pixel values (row 0 at the top), checked finite and ≥ 0.
+    pub fn from_values(width: usize, height: usize, values: Vec<f32>) -> Result<ImageDensity, DensityError> {
+        if width == 0 || height == 0 {
+            return Err(DensityError::Empty { width, height });
+        }
+        if values.len() != width * height {
+            return Err(DensityError::SizeMismatch { width, height, got: values.len() });
+        }
+        if let Some(i) = values.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(DensityError::BadValue {
+                col: i % width,
+                row: i / width,
+                value: f64::from(values[i]),
+            });
+        }
+        Ok(ImageDensity {
+            domain: Domain::for_image(width, height),
+            scale: width.max(height) as f64,
+            mip: MipPyramid::new(width, height, values),
+        })
+    }
+
+    /// A W×H raster of `f` at the pixel centres of [`Domain::for_image`]; a NaN, infinite or
+    /// negative value is an error naming the pixel.
+    pub fn from_fn(
+        width: usize,
+        height: usize,
+        f: impl Fn(DVec2) -> f64,
+    ) -> Result<ImageDensity, DensityError> {
+        let domain = Domain::for_image(width, height);
+        let mut values = Vec::with_capacity(width * height);
+        for row in 0..height {
+            for col in 0..width {
+                let v = f(domain.pixel_center(col, row, width, height));
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(DensityError::BadValue { col, row, value: v });
+                }
+                values.push(v as f32);
+            }
+        }
+        ImageDensity::from_values(width, height, values)
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.mip.width()
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.mip.height()
+    }
+
+    /// The pyramid.
+    pub fn mip(&self) -> &MipPyramid {
+        &self.mip
+    }
+
+    /// Largest pixel value.
+    pub fn max_value(&self) -> f64 {
+        f64::from(self.mip.global_max())
+    }
+
+    fn pixel_rect(&self, r: &Rect) -> PixelRect {
+        let h = self.height() as f64;
+        PixelRect {
+            x0: r.min.x * self.scale,
+            x1: r.max.x * self.scale,
+            y0: h - r.max.y * self.scale,
+            y1: h - r.min.y * self.scale,
+        }
+    }
+}
+
+impl Density for ImageDensity {
+    fn domain(&self) -> Domain {
+        self.domain
+    }
+
+    fn value(&self, p: DVec2) -> f64 {
+        if !self.domain.contains(p) {
+            return 0.0;
+        }
+        let col = ((p.x * self.scale) as usize).min(self.width() - 1);
+        let up = ((p.y * self.scale) as usize).min(self.height() - 1);
+        f64::from(self.mip.pixel(col, self.height() - 1 - up))
+    }
+
+    fn max_over(&self, r: &Rect) -> f64 {
+        f64::from(self.mip.max_over(&self.pixel_rect(r)))
+    }
+
+    fn mean_over(&self, r: &Rect) -> f64 {
+        self.mip.mean_over(&self.pixel_rect(r))
+    }
+
+    fn integral(&self) -> f64 {
+        self.mip.global_sum() / (self.scale * self.scale)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_bounds_and_integral_follow_the_domain_convention() {
+        // 4×2 image: top row dark (1), bottom row white (0) except one grey pixel.
+        let d = ImageDensity::from_values(4, 2, vec![1.0, 1.0, 1.0, 1.0, 0.0, 0.5, 0.0, 0.0]).unwrap();
+        assert_eq!(d.domain(), Domain { width: 1.0, height: 0.5 });
+        // y up: the top row is y ∈ [0.25, 0.5).
+        assert_eq!(d.value(DVec2::new(0.1, 0.4)), 1.0);
+        assert_eq!(d.value(DVec2::new(0.3, 0.1)), 0.5);
+        assert_eq!(d.value(DVec2::new(0.9, 0.1)), 0.0);
+        assert_eq!(d.value(DVec2::new(1.5, 0.1)), 0.0);
+        let bottom = Rect::new(DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.2));
+        assert_eq!(d.max_over(&bottom), 0.5);
+        assert!((d.mean_over(&bottom) - 0.125).abs() < 1e-9);
+        assert!((d.integral() - 4.5 / 16.0).abs() < 1e-9);
+        let outside = Rect::new(DVec2::new(2.0, 2.0), DVec2::new(3.0, 3.0));
+        assert_eq!(d.max_over(&outside), 0.0);
+    }
+
+    #[test]
+    fn bad_values_are_refused_with_their_pixel() {
+        assert!(matches!(
+            ImageDensity::from_values(2, 1, vec![0.0, f32::NAN]),
+            Err(DensityError::BadValue { col: 1, row: 0, .. })
+        ));
+        assert!(matches!(ImageDensity::from_values(0, 3, vec![]), Err(DensityError::Empty { .. })));
+        let nan = ImageDensity::from_fn(3, 3, |p| if p.x > 0.5 { f64::INFINITY } else { 1.0 });
+        assert!(matches!(nan, Err(DensityError::BadValue { col: 2, .. })));
+    }
+
+    #[test]
+    fn images_load_with_mapping_and_blur() {
+        let dir = tempfile_dir();
+        let path = dir.join("half.png");
+        let img = image::GrayImage::from_fn(8, 8, |x, _| image::Luma([if x < 4 { 0 } else { 255 }]));
+        img.save(&path).unwrap();
+        let d = ImageDensity::load(&path, &DensityMapping::default(), ImageLimits::default()).unwrap();
+        assert_eq!(d.value(DVec2::new(0.1, 0.5)), 1.0);
+        assert_eq!(d.value(DVec2::new(0.9, 0.5)), 0.0);
+        let inv = ImageDensity::load(
+            &path,
+            &DensityMapping { invert: true, ..Default::default() },
+            ImageLimits::default(),
+        )
+        .unwrap();
+        assert_eq!(inv.value(DVec2::new(0.9, 0.5)), 1.0);
+        let blurred = ImageDensity::load(
+            &path,
+            &DensityMapping { blur_px: 1.5, ..Default::default() },
+            ImageLimits::default(),
+        )
+        .unwrap();
+        let edge = blurred.value(DVec2::new(0.55, 0.5));
+        assert!(edge > 0.05 && edge < 0.95, "blur softens the edge: {edge}");
+        let bad = ImageDensity::load(
+            &path,
+            &DensityMapping { gamma: -1.0, ..Default::default() },
+            ImageLimits::default(),
+        );
+        assert!(bad.unwrap_err().to_string().contains("gamma"));
+        let tiny = ImageLimits { max_side: 4, ..ImageLimits::default() };
+        let e = ImageDensity::load(&path, &DensityMapping::default(), tiny).unwrap_err().to_string();
+        assert!(e.contains("4 pixels a side"), "{e}");
+        std::fs::write(dir.join("empty.png"), b"").unwrap();
+        assert!(
+            ImageDensity::load(&dir.join("empty.png"), &DensityMapping::default(), ImageLimits::default())
+                .is_err()
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    fn tempfile_dir() -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("trihex-density-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+}

@@ -1,0 +1,271 @@
+//! A max/sum pyramid over a pixel grid: O(1) conservative maxima and fast means over
+//! rectangles, for culling and thresholds in the sampler.
+//!
+//! Level 0 is the W×H grid itself (row 0 at the top). Level l has ⌈W/2^l⌉ × ⌈H/2^l⌉ texels;
+//! texel (i, j) covers the pixels [i·2^l, (i+1)·2^l) × [j·2^l, (j+1)·2^l) clipped to the image,
+//! and stores their maximum and their sum. The top level is 1×1. Memory: about 2/3 of the
+//! level-0 grid again (two f32 per texel on levels ≥ 1).
+
+/// One level above the base: maximum and sum of the covered pixels.
+#[derive(Clone, Debug, PartialEq)]
+struct Level {
+    width: usize,
+    height: usize,
+    max: Vec<f32>,
+    sum: Vec<f32>,
+}
+
+/// A pixel rectangle [x0, x1) × [y0, y1) in pixel units (x right, y down from the top row),
+/// fractional bounds allowed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelRect {
+    /// Left edge.
+    pub x0: f64,
+    /// Top edge.
+    pub y0: f64,
+    /// Right edge.
+    pub x1: f64,
+    /// Bottom edge.
+    pub y1: f64,
+}
+
+/// The pyramid (see the [module docs](self)). Invariants: base values finite and ≥ 0;
+/// `levels[l]` is level l + 1.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MipPyramid {
+    width: usize,
+    height: usize,
+    base: Vec<f32>,
+    levels: Vec<Level>,
+}
+
+impl MipPyramid {
+    /// Builds the pyramid of a W×H row-major grid (values finite, ≥ 0; checked by the
+    /// caller). Cost O(W·H).
+    pub fn new(width: usize, height: usize, base: Vec<f32>) -> MipPyramid {
+        assert_eq!(base.len(), width * height, "grid size");
+        let mut levels: Vec<Level> = Vec::new();
+        let (mut w, mut h) = (width, height);
+        while w > 1 || h > 1 {
+            let (nw, nh) = (w.div_ceil(2), h.div_ceil(2));
+            let mut max = vec![0f32; nw * nh];
+            let mut sum = vec![0f32; nw * nh];
+            {
+                let (pmax, psum): (&[f32], &[f32]) = match levels.last() {
+                    Some(l) => (&l.max, &l.sum),
+                    None => (&base, &base),
+                };
+                for j in 0..nh {
+                    for i in 0..nw {
+                        let (mut mx, mut s) = (0f32, 0f64);
+                        for (dj, di) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                            let (x, y) = (2 * i + di, 2 * j + dj);
+                            if x < w && y < h {
+                                mx = mx.max(pmax[y * w + x]);
+                                s += f64::from(psum[y * w + x]);
+                            }
+                        }
+                        max[j * nw + i] = mx;
+                        sum[j * nw + i] = s as f32;
+                    }
+                }
+            }
+            levels.push(Level { width: nw, height: nh, max, sum });
+            (w, h) = (nw, nh);
+        }
+        MipPyramid { width, height, base, levels }
+    }
+
+    /// Width of the base grid in pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height of the base grid in pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The base grid, row-major, row 0 at the top.
+    pub fn base(&self) -> &[f32] {
+        &self.base
+    }
+
+    /// Value of pixel (col, row).
+    pub fn pixel(&self, col: usize, row: usize) -> f32 {
+        self.base[row * self.width + col]
+    }
+
+    /// Largest value of the whole grid.
+    pub fn global_max(&self) -> f32 {
+        self.levels.last().map_or_else(|| self.base.first().copied().unwrap_or(0.0), |l| l.max[0])
+    }
+
+    /// Sum of the whole grid (f32 pyramid: relative error ≲ 10⁻⁶).
+    pub fn global_sum(&self) -> f64 {
+        self.levels
+            .last()
+            .map_or_else(|| f64::from(self.base.first().copied().unwrap_or(0.0)), |l| f64::from(l.sum[0]))
+    }
+
+    /// Memory of the pyramid in bytes (base included).
+    pub fn memory_bytes(&self) -> usize {
+        4 * self.base.len() + self.levels.iter().map(|l| 8 * l.max.len()).sum::<usize>()
+    }
+
+    fn texels(&self, level: usize) -> (usize, usize, &[f32], &[f32]) {
+        if level == 0 {
+            (self.width, self.height, &self.base, &self.base)
+        } else {
+            let l = &self.levels[level - 1];
+            (l.width, l.height, &l.max, &l.sum)
+        }
+    }
+
+    /// The integer pixel span [c0, c1) × [r0, r1) of the pixels whose closed squares meet
+    /// `r`, clipped to the grid; `None` if `r` is empty (NaN, inverted) or misses the grid.
+    fn span(&self, r: &PixelRect) -> Option<(usize, usize, usize, usize)> {
+        let (w, h) = (self.width as f64, self.height as f64);
+        if !(r.x0 <= r.x1 && r.y0 <= r.y1) || r.x1 < 0.0 || r.y1 < 0.0 || r.x0 >= w || r.y0 >= h {
+            return None;
+        }
+        let c0 = r.x0.max(0.0).floor() as usize;
+        let r0 = r.y0.max(0.0).floor() as usize;
+        let c1 = (r.x1.min(w).ceil() as usize).max(c0 + 1).min(self.width);
+        let r1 = (r.y1.min(h).ceil() as usize).max(r0 + 1).min(self.height);
+        Some((c0, c1, r0, r1))
+    }
+
+    /// An upper bound of the pixel values touched by `r` (every pixel whose closed square meets
+    /// it), 0 if `r` misses the grid: the maximum of at most 4×4 texels of the smallest level
+    /// where the span is at most 4 texels wide and high (exact for spans up to 4×4 pixels;
+    /// otherwise it overestimates by at most the texels' overhang, under one texel a side).
+    pub fn max_over(&self, r: &PixelRect) -> f32 {
+        let Some((c0, c1, r0, r1)) = self.span(r) else { return 0.0 };
+        let mut level = 0;
+        while ((c1 - 1) >> level) - (c0 >> level) > 3 || ((r1 - 1) >> level) - (r0 >> level) > 3 {
+            level += 1;
+        }
+        let (w, _, max, _) = self.texels(level);
+        let mut m = 0f32;
+        for j in (r0 >> level)..=((r1 - 1) >> level) {
+            for i in (c0 >> level)..=((c1 - 1) >> level) {
+                m = m.max(max[j * w + i]);
+            }
+        }
+        m
+    }
+
+    /// The mean value over the area of `r` ∩ grid (0 if empty): texels of the level where the
+    /// rectangle's shorter side spans 2 to 4 texels, each weighted by its overlap area and
+    /// assumed uniform inside (exact at level 0, i.e. when the shorter side is under 4 pixels,
+    /// and whenever the rectangle is texel-aligned). Reads ≈ 16·(aspect ratio) texels.
+    pub fn mean_over(&self, r: &PixelRect) -> f64 {
+        let clip = |v: f64, n: usize| if v.is_nan() { 0.0 } else { v.clamp(0.0, n as f64) };
+        let (x0, x1) = (clip(r.x0, self.width), clip(r.x1, self.width));
+        let (y0, y1) = (clip(r.y0, self.height), clip(r.y1, self.height));
+        if !(x0 < x1 && y0 < y1) {
+            return 0.0;
+        }
+        let extent = (x1 - x0).min(y1 - y0);
+        let level = ((extent / 2.0).log2().floor().max(0.0) as usize).min(self.levels.len());
+        let (w, h, _, sum) = self.texels(level);
+        let size = (1usize << level) as f64;
+        let (mut acc, mut area) = (0.0, 0.0);
+        let (i0, i1) = ((x0 / size).floor() as usize, ((x1 / size).ceil() as usize).min(w));
+        let (j0, j1) = ((y0 / size).floor() as usize, ((y1 / size).ceil() as usize).min(h));
+        for j in j0..j1 {
+            let (ty0, ty1) = (j as f64 * size, ((j + 1) as f64 * size).min(self.height as f64));
+            let oy = (y1.min(ty1) - y0.max(ty0)).max(0.0);
+            for i in i0..i1 {
+                let (tx0, tx1) = (i as f64 * size, ((i + 1) as f64 * size).min(self.width as f64));
+                let ox = (x1.min(tx1) - x0.max(tx0)).max(0.0);
+                let texel_area = (tx1 - tx0) * (ty1 - ty0);
+                acc += f64::from(sum[j * w + i]) / texel_area * ox * oy;
+                area += ox * oy;
+            }
+        }
+        if area > 0.0 { acc / area } else { 0.0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+
+    fn random_grid(w: usize, h: usize, seed: u64) -> Vec<f32> {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        (0..w * h).map(|_| if rng.random_bool(0.3) { 0.0 } else { rng.random::<f32>() }).collect()
+    }
+
+    /// Max and mean against brute force on random grids (odd sizes) and rectangles.
+    #[test]
+    fn queries_match_brute_force() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        for (w, h) in [(1, 1), (1, 7), (13, 5), (64, 64), (37, 100)] {
+            let grid = random_grid(w, h, w as u64 * 31 + h as u64);
+            let mip = MipPyramid::new(w, h, grid.clone());
+            let total: f64 = grid.iter().map(|&v| f64::from(v)).sum();
+            assert!((mip.global_sum() - total).abs() <= 1e-5 * total.max(1.0));
+            assert_eq!(mip.global_max(), grid.iter().copied().fold(0.0, f32::max));
+            for _ in 0..300 {
+                let x0 = rng.random_range(-2.0..w as f64 + 1.0);
+                let y0 = rng.random_range(-2.0..h as f64 + 1.0);
+                let r = PixelRect {
+                    x0,
+                    y0,
+                    x1: x0 + rng.random_range(0.01..w as f64),
+                    y1: y0 + rng.random_range(0.01..h as f64),
+                };
+                // Brute force over touched pixels.
+                let (mut bmax, mut bsum, mut barea) = (0f32, 0.0, 0.0);
+                for row in 0..h {
+                    for col in 0..w {
+                        let ox = (r.x1.min(col as f64 + 1.0) - r.x0.max(col as f64)).max(0.0);
+                        let oy = (r.y1.min(row as f64 + 1.0) - r.y0.max(row as f64)).max(0.0);
+                        if ox > 0.0 && oy > 0.0 {
+                            bmax = bmax.max(grid[row * w + col]);
+                            bsum += f64::from(grid[row * w + col]) * ox * oy;
+                            barea += ox * oy;
+                        }
+                    }
+                }
+                let m = mip.max_over(&r);
+                assert!(m >= bmax, "{r:?}: {m} < {bmax}");
+                if barea > 0.0 {
+                    let mean = mip.mean_over(&r);
+                    let exact = bsum / barea;
+                    // Uniform-texel approximation: within the texel range.
+                    assert!(mean >= 0.0 && mean <= f64::from(mip.max_over(&r)) + 1e-6);
+                    if (r.x1 - r.x0).min(r.y1 - r.y0) < 4.0 {
+                        assert!((mean - exact).abs() < 1e-5, "{r:?}: {mean} vs {exact}");
+                    }
+                }
+            }
+            // Outside: zero.
+            let out = PixelRect { x0: w as f64 + 1.0, y0: 0.0, x1: w as f64 + 3.0, y1: 2.0 };
+            assert_eq!(mip.max_over(&out), 0.0);
+            assert_eq!(mip.mean_over(&out), 0.0);
+        }
+    }
+
+    /// The bound is tight where it matters: a single bright pixel is found by a rectangle that
+    /// touches it and missed by one that does not.
+    #[test]
+    fn a_single_pixel_is_found_and_only_where_it_is() {
+        let (w, h) = (256, 256);
+        let mut grid = vec![0f32; w * h];
+        grid[100 * w + 37] = 1.0;
+        let mip = MipPyramid::new(w, h, grid);
+        assert_eq!(mip.max_over(&PixelRect { x0: 30.0, y0: 90.0, x1: 40.0, y1: 101.0 }), 1.0);
+        assert_eq!(mip.max_over(&PixelRect { x0: 40.5, y0: 90.0, x1: 42.0, y1: 101.0 }), 0.0);
+        assert_eq!(mip.max_over(&PixelRect { x0: 64.0, y0: 20.0, x1: 250.0, y1: 250.0 }), 0.0);
+        assert_eq!(mip.max_over(&PixelRect { x0: 37.2, y0: 100.5, x1: 37.3, y1: 100.6 }), 1.0);
+        assert!(
+            (mip.mean_over(&PixelRect { x0: 0.0, y0: 0.0, x1: 256.0, y1: 256.0 }) - 1.0 / 65536.0).abs()
+                < 1e-9
+        );
+    }
+}
