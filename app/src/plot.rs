@@ -106,3 +106,95 @@ pub fn radial_png(path: &Path, title: &str, curve: &RadialCurve, refs: &[RadialC
     trihex::atomic_write::write_atomically(path, |f| std::io::Write::write_all(f, &encoded))?;
     Ok(())
 }
+
+/// Size of the 2D amplitude plot in pixels.
+const SIZE_2D: (u32, u32) = (900, 900);
+
+/// A 2D plot of the Hann-tapered amplitude (supplement Fig. 8 style): log₁₀ amplitude from
+/// 10⁻³ (black) to 1 = DC (white) against (kx, ky)/√N, the shell k_lo < |k| ≤ k_hi drawn as two
+/// blue rings, each peak of `peaks` circled in red. Written as a PNG at `path` (through a
+/// temporary file).
+pub fn amplitude_png(
+    path: &Path,
+    title: &str,
+    map: &trihex::spectrum::AmplitudeMap,
+    peaks: &[trihex::spectrum::PeakAmplitude],
+    shell: (f64, f64),
+) -> Result<()> {
+    register_font();
+    let (w, h) = SIZE_2D;
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    let sqrt_n = map.n().max(1.0).sqrt();
+    let f = map.kmax() as f64 / 2.0 / sqrt_n;
+    let chart_on = |buf: &mut Vec<u8>,
+                    draw: &mut dyn FnMut(&mut ChartContext<'_, BitMapBackend<'_>, _>) -> Result<()>|
+     -> Result<(std::ops::Range<i32>, std::ops::Range<i32>)> {
+        let root = BitMapBackend::with_buffer(buf, SIZE_2D).into_drawing_area();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FONT, 20))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(-f..f, -f..f)?;
+        draw(&mut chart)?;
+        let range = chart.plotting_area().get_pixel_range();
+        root.present()?;
+        Ok(range)
+    };
+    // Axes first, then the image under the plotting area, then the marks on top.
+    let (xr, yr) = chart_on(&mut buf, &mut |chart| {
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("kx / √N")
+            .y_desc("ky / √N")
+            .label_style((FONT, 14))
+            .draw()?;
+        Ok(())
+    })?;
+    let (pw, ph) = ((xr.end - xr.start).max(1), (yr.end - yr.start).max(1));
+    for py in yr.clone() {
+        for px in xr.clone() {
+            // Pixel centre → k in grid index units (m = 2k), y up.
+            let kx = (f64::from(px - xr.start) + 0.5) / f64::from(pw) * 2.0 * f - f;
+            let ky = f - (f64::from(py - yr.start) + 0.5) / f64::from(ph) * 2.0 * f;
+            let (mx, my) = ((2.0 * kx * sqrt_n).round() as i64, (2.0 * ky * sqrt_n).round() as i64);
+            let v = match map.get(mx, my) {
+                Some(a) if a > 0.0 => ((a.log10() + 3.0) / 3.0).clamp(0.0, 1.0),
+                Some(_) => 0.0,
+                None => continue,
+            };
+            let g = (v * 255.0).round() as u8;
+            let i = ((py as u32 * w + px as u32) * 3) as usize;
+            if i + 2 < buf.len() {
+                buf[i..i + 3].copy_from_slice(&[g, g, g]);
+            }
+        }
+    }
+    chart_on(&mut buf, &mut |chart| {
+        let ring = |r: f64| {
+            PathElement::new(
+                (0..=180)
+                    .map(|i| {
+                        let t = f64::from(i) / 180.0 * std::f64::consts::TAU;
+                        (r * t.cos(), r * t.sin())
+                    })
+                    .collect::<Vec<_>>(),
+                RGBColor(60, 120, 255).stroke_width(1),
+            )
+        };
+        chart.draw_series([ring(shell.0 / sqrt_n), ring(shell.1 / sqrt_n)])?;
+        let red = RGBColor(230, 30, 30);
+        // Each peak and its mirror image −k.
+        chart.draw_series(peaks.iter().flat_map(|p| {
+            let (x, y) = (p.k.x / sqrt_n, p.k.y / sqrt_n);
+            [Circle::new((x, y), 9, red.stroke_width(2)), Circle::new((-x, -y), 9, red.stroke_width(2))]
+        }))?;
+        Ok(())
+    })?;
+    let img = image::RgbImage::from_raw(w, h, buf).context("plot buffer has the wrong size")?;
+    let mut encoded = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut encoded), image::ImageFormat::Png)?;
+    trihex::atomic_write::write_atomically(path, |f| std::io::Write::write_all(f, &encoded))?;
+    Ok(())
+}

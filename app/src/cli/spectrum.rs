@@ -38,6 +38,13 @@ pub struct Args {
     #[arg(long, value_name = "PLOT.png")]
     png: Option<PathBuf>,
     /// Reference curves to overlay in the PNG (CSV files such as shared/reference/spectra/*.csv).
+    /// Plot the 2D Hann-tapered amplitude over |k| ≤ 3√N (log scale, DC = 1) to this PNG, with
+    /// the peak-amplitude shell 3 < |k| ≤ 3√N drawn and every peak ≥ --mark circled.
+    #[arg(long, value_name = "PLOT.png")]
+    png2d: Option<PathBuf>,
+    /// Peak amplitude that --png2d circles (0.1: the supplement's marks).
+    #[arg(long, value_name = "A", default_value_t = 0.1)]
+    mark: f64,
     #[arg(long = "ref", value_name = "FILE.csv")]
     refs: Vec<PathBuf>,
     /// Largest frequency evaluated, in f/√N (the disk |k| ≤ ceil(F·√N)).
@@ -54,6 +61,9 @@ pub struct Args {
 
 /// Runs `trihex spectrum`.
 pub fn run(args: &Args) -> Result<()> {
+    if !(args.mark.is_finite() && args.mark > 0.0 && args.mark <= 1.0) {
+        bail!("--mark {}: must be a peak amplitude in (0, 1]", args.mark);
+    }
     if !(args.fmax.is_finite() && args.fmax > 0.0 && args.fmax <= 64.0) {
         bail!("--fmax {}: must be a number in (0, 64] (frequencies in f/√N)", args.fmax);
     }
@@ -100,6 +110,22 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(path) = &args.png {
         let title = format!("N = {:.0}, {} realization(s)", report.summary.n, report.summary.realizations);
         plot::radial_png(path, &title, &curve, &refs).with_context(|| format!("{}", path.display()))?;
+    }
+    if let Some(path) = &args.png2d {
+        let n = report.summary.n;
+        let (lo, hi) = (spectrum::PEAK_K_LO, options.peak_k_hi_over_sqrt_n * n.sqrt());
+        let map = spectrum::AmplitudeMap::new(&views, hi, method);
+        let peaks = map.peaks_above(args.mark, lo, hi);
+        let title = format!(
+            "N = {n:.0}, {} realization(s): {} peak(s) ≥ {}, max {:.3} at {:.2}√N",
+            report.summary.realizations,
+            peaks.len(),
+            args.mark,
+            report.summary.max_peak_amplitude,
+            report.summary.max_peak_at
+        );
+        plot::amplitude_png(path, &title, &map, &peaks, (lo, hi))
+            .with_context(|| format!("{}", path.display()))?;
     }
     super::print_object(&serde_json::to_value(&report.summary)?, args.json);
     Ok(())

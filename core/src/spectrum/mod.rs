@@ -4,7 +4,7 @@
 //! - Points live on the unit torus [0, 1)²; callers rescale windows to it first.
 //! - Frequencies are integer vectors k ∈ Z² (cycles per unit length). Reported frequency
 //!   positions are in units of √N (the UTK convention, `f / √N`).
-//! - The periodogram is P(k) = |Σ_j exp(−2πi k·x_j)|² / N, so white noise has E[P] = 1 and
+//! - The periodogram is P(k) = |Σ_j exp(−2πi k·x_j)|² / N, so white noise has E(P) = 1 and
 //!   P(0) = N. Several realizations are averaged (Bartlett).
 
 mod curve_file;
@@ -19,7 +19,7 @@ mod scalars;
 pub use curve_file::{CURVE_HEADER, CurveFileError, RadialCurve, read_curve_csv, write_curve_csv};
 pub use distances::{Spacing, d_max, nearest_neighbor_distances, spacing};
 pub use pcf::{PairCorrelation, PcfError, pair_correlation};
-pub use peak::{PeakAmplitude, max_peak_amplitude};
+pub use peak::{AmplitudeMap, PeakAmplitude, max_peak_amplitude, peaks_above};
 pub use peak::{max_peak_amplitude_naive, max_peak_amplitude_with};
 pub use periodogram::AUTO_EXACT_MAX_WORK;
 pub use periodogram::{Method, Periodogram, periodogram, periodogram_naive};

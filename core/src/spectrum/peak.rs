@@ -46,42 +46,133 @@ pub fn max_peak_amplitude(sets: &[&[DVec2]], k_lo: f64, k_hi: f64) -> PeakAmplit
 /// frequency in the shell the amplitude is 0 at k = 0 (k = 0 itself, amplitude 1, is in the
 /// shell only if k_lo < 0). Bit-identical for any thread count.
 pub fn max_peak_amplitude_with(sets: &[&[DVec2]], k_lo: f64, k_hi: f64, method: Method) -> PeakAmplitude {
-    let n = sets.iter().map(|s| s.len()).sum::<usize>() as f64 / sets.len() as f64;
-    let mut best = PeakAmplitude { amplitude: 0.0, k: DVec2::ZERO, at_f_over_sqrt_n: 0.0 };
-    if k_hi.is_nan() || k_hi < 0.0 || k_hi <= k_lo {
-        return best;
+    AmplitudeMap::new(sets, k_hi, method).max_in(k_lo, k_hi)
+}
+
+/// Every local maximum (over its 8 grid neighbours, ties broken toward the lower index) of
+/// amplitude ≥ `threshold` over k_lo < |k| ≤ k_hi, largest first: the peaks METRICS.md §1
+/// counts (e.g. `threshold` 0.1, the supplement's circled marks).
+pub fn peaks_above(sets: &[&[DVec2]], threshold: f64, k_lo: f64, k_hi: f64) -> Vec<PeakAmplitude> {
+    AmplitudeMap::new(sets, k_hi, Method::Auto).peaks_above(threshold, k_lo, k_hi)
+}
+
+/// The Hann-tapered amplitude √(mean |F|²)/Σw on the grid k = m/2, |m| ≤ 2·k_hi (both half
+/// planes through |F(−k)| = |F(k)|), for maxima, peak lists and 2D plots.
+///
+/// Invariants: `half` holds the half plane my ≥ 0 ([`periodogram::half_index`] layout, side
+/// `kmax`); values outside the disk |m| ≤ `r_hi` are not meaningful and read as `None`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AmplitudeMap {
+    n: f64,
+    kmax: usize,
+    r_hi: f64,
+    half: Vec<f64>,
+}
+
+impl AmplitudeMap {
+    /// Evaluates the map up to |k| ≤ `k_hi` (integer-frequency units; a NaN or negative
+    /// bound gives an empty map).
+    pub fn new(sets: &[&[DVec2]], k_hi: f64, method: Method) -> AmplitudeMap {
+        let n = sets.iter().map(|s| s.len()).sum::<usize>() as f64 / sets.len().max(1) as f64;
+        if k_hi.is_nan() || k_hi < 0.0 || sets.is_empty() {
+            return AmplitudeMap { n, kmax: 0, r_hi: -1.0, half: vec![f64::NAN] };
+        }
+        let r_hi = 2.0 * k_hi;
+        let kmax = r_hi.floor() as usize;
+        let total: usize = sets.iter().map(|s| s.len()).sum();
+        let exact = match method {
+            Method::Exact => true,
+            Method::Fast => false,
+            Method::Auto => periodogram::auto_is_exact(total, periodogram::disk_frequency_count(r_hi)),
+        };
+        let mut half = tapered_power_half(sets, kmax, r_hi, exact);
+        half.iter_mut().for_each(|v| *v = v.sqrt());
+        AmplitudeMap { n, kmax, r_hi, half }
     }
-    // Grid index m = 2k: |m| ≤ 2·k_hi.
-    let r_hi = 2.0 * k_hi;
-    let kmax = r_hi.floor() as usize;
-    let total: usize = sets.iter().map(|s| s.len()).sum();
-    let exact = match method {
-        Method::Exact => true,
-        Method::Fast => false,
-        Method::Auto => periodogram::auto_is_exact(total, periodogram::disk_frequency_count(r_hi)),
-    };
-    let mean_sq = tapered_power_half(sets, kmax, r_hi, exact);
-    let (lo2, hi2) = ((2.0 * k_lo).powi(2), r_hi * r_hi);
-    let k = kmax as i64;
-    // The canonical half plane (and DC, inside the shell only when k_lo < 0), ky-major, kx
-    // ascending.
-    for my in 0..=k {
-        for mx in -k..=k {
+
+    /// The largest |m| stored (grid index units, step 1/2 in k).
+    pub fn kmax(&self) -> usize {
+        self.kmax
+    }
+
+    /// The mean point count N of the realizations.
+    pub fn n(&self) -> f64 {
+        self.n
+    }
+
+    /// The amplitude at grid index m = 2k, either half plane; `None` outside the disk.
+    pub fn get(&self, mx: i64, my: i64) -> Option<f64> {
+        let (mx, my) = if my < 0 || (my == 0 && mx < 0) { (-mx, -my) } else { (mx, my) };
+        let r2 = (mx * mx + my * my) as f64;
+        (r2 <= self.r_hi * self.r_hi).then(|| self.half[periodogram::half_index(self.kmax, mx, my)])
+    }
+
+    fn peak_at(&self, mx: i64, my: i64, a: f64) -> PeakAmplitude {
+        let kv = DVec2::new(mx as f64 / 2.0, my as f64 / 2.0);
+        PeakAmplitude { amplitude: a, k: kv, at_f_over_sqrt_n: kv.length() / self.n.sqrt() }
+    }
+
+    /// The canonical half plane's grid points within k_lo < |k| ≤ k_hi (and ≤ the map's
+    /// radius), ky-major, kx ascending.
+    fn shell(&self, k_lo: f64, k_hi: f64) -> impl Iterator<Item = (i64, i64, f64)> + '_ {
+        let r_hi = (2.0 * k_hi).min(self.r_hi);
+        let (lo2, hi2) = ((2.0 * k_lo).powi(2), r_hi * r_hi);
+        let k = self.kmax as i64;
+        (0..=k).flat_map(move |my| (-k..=k).map(move |mx| (mx, my))).filter_map(move |(mx, my)| {
             if my == 0 && mx < 0 {
-                continue;
+                return None;
             }
             let r2 = (mx * mx + my * my) as f64;
             if r2 > hi2 || (k_lo >= 0.0 && r2 <= lo2) {
-                continue;
+                return None;
             }
-            let a = mean_sq[periodogram::half_index(kmax, mx, my)].sqrt();
+            Some((mx, my, self.half[periodogram::half_index(self.kmax, mx, my)]))
+        })
+    }
+
+    /// The largest amplitude over k_lo < |k| ≤ k_hi (the first in the canonical order on ties).
+    pub fn max_in(&self, k_lo: f64, k_hi: f64) -> PeakAmplitude {
+        let mut best = PeakAmplitude { amplitude: 0.0, k: DVec2::ZERO, at_f_over_sqrt_n: 0.0 };
+        if k_hi.is_nan() || k_hi < 0.0 || k_hi <= k_lo {
+            return best;
+        }
+        for (mx, my, a) in self.shell(k_lo, k_hi) {
             if a > best.amplitude {
-                let kv = DVec2::new(mx as f64 / 2.0, my as f64 / 2.0);
-                best = PeakAmplitude { amplitude: a, k: kv, at_f_over_sqrt_n: kv.length() / n.sqrt() };
+                best = self.peak_at(mx, my, a);
             }
         }
+        best
     }
-    best
+
+    /// Local maxima ≥ `threshold` over k_lo < |k| ≤ k_hi, largest first (see [`peaks_above`]).
+    pub fn peaks_above(&self, threshold: f64, k_lo: f64, k_hi: f64) -> Vec<PeakAmplitude> {
+        if k_hi.is_nan() || k_hi < 0.0 || k_hi <= k_lo {
+            return Vec::new();
+        }
+        let mut out: Vec<PeakAmplitude> = self
+            .shell(k_lo, k_hi)
+            .filter(|&(mx, my, a)| {
+                a >= threshold
+                    && [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)]
+                        .iter()
+                        .enumerate()
+                        .all(|(i, (dx, dy))| match self.get(mx + dx, my + dy) {
+                            // Strictly larger before the centre in scan order, ≥ after it.
+                            Some(b) => {
+                                if i < 4 {
+                                    b < a
+                                } else {
+                                    b <= a
+                                }
+                            }
+                            None => true,
+                        })
+            })
+            .map(|(mx, my, a)| self.peak_at(mx, my, a))
+            .collect();
+        out.sort_by(|p, q| q.amplitude.total_cmp(&p.amplitude));
+        out
+    }
 }
 
 /// The mean over the realizations of |F(k)|²/(Σw)², F(k) = Σ_j w_j e^{−2πi k·x_j} with the
@@ -147,6 +238,31 @@ mod tests {
     use super::*;
     use crate::spectrum::periodogram::periodogram;
     use crate::spectrum::periodogram::test_sets::*;
+
+    /// A regular grid has its peaks at the reciprocal lattice (amplitude ≈ 1, each found once
+    /// in the half plane, the largest equal to the maximum); white noise has none ≥ 0.1 (the
+    /// control).
+    #[test]
+    fn peak_lists_find_lattice_peaks_and_not_noise() {
+        let grid = regular(32);
+        let peaks = peaks_above(&[&grid], 0.1, 3.0, 70.0);
+        // The reciprocal vectors of the 32×32 grid in the half plane within |k| ≤ 70:
+        // (32, 0), (64, 0), (±32, 32), (0, 32), (0, 64); then taper sidelobes (0.144) of the
+        // lattice peaks just outside the disk, at its rim.
+        let strong: Vec<&PeakAmplitude> = peaks.iter().filter(|p| p.amplitude > 0.9).collect();
+        assert_eq!(strong.len(), 6, "{peaks:?}");
+        for p in &strong {
+            assert!(p.k.x.rem_euclid(32.0) == 0.0 && p.k.y.rem_euclid(32.0) == 0.0, "{p:?}");
+        }
+        assert!(peaks.iter().all(|p| p.amplitude > 0.9 || p.k.length() > 65.0), "{peaks:?}");
+        let max = max_peak_amplitude(&[&grid], 3.0, 70.0);
+        assert_eq!(peaks[0].amplitude, max.amplitude);
+        let (a, b, c) = (white(16384, 1), white(16384, 2), white(16384, 3));
+        assert!(peaks_above(&[&a, &b, &c], 0.1, 3.0, 3.0 * 128.0).is_empty());
+        let map = AmplitudeMap::new(&[&a], 10.0, Method::Exact);
+        assert_eq!(map.get(3, 4), map.get(-3, -4));
+        assert_eq!(map.get(30, 0), None);
+    }
 
     /// The magnitude of the 1D Hann taper's transform relative to DC at offset t (cycles):
     /// |∫₀¹ sin²(πx) e^{−2πitx} dx| / ½ = sinc(πt)/(1 − t²).

@@ -190,3 +190,40 @@ fn rank_range_probe() {
         }
     }
 }
+
+/// Measurement behind the modifier choice (not a check): the default centroid test (5 roots,
+/// N ≈ 16384, full level) for rule libraries of λ = 37, m = 3 built on other modifier
+/// patterns: other seeds of the standard draw, the other candidate sets, the authors' talk
+/// figure. `cargo test --release -p trihex --lib -- modifier_choice_probe --ignored --nocapture`
+/// (≈ 20 s a library).
+#[test]
+#[ignore]
+fn modifier_choice_probe() {
+    use crate::tiling::{Hextiling, RuleLibrary, RuleParams, ShuffleMode, TripletCandidates};
+    let s = crate::lattice::Subdivision::DEFAULT;
+    let modes = [
+        ("standard seed 1 (default)", ShuffleMode::STANDARD),
+        ("standard seed 2", ShuffleMode::Standard { seed: 2 }),
+        ("standard seed 3", ShuffleMode::Standard { seed: 3 }),
+        ("all admissible, seed 1", ShuffleMode::Random { candidates: TripletCandidates::All, seed: 1 }),
+        ("non-trivial, seed 1", ShuffleMode::Random { candidates: TripletCandidates::NonTrivial, seed: 1 }),
+        ("talk figure", ShuffleMode::TalkFigure),
+        ("regular", ShuffleMode::Regular),
+    ];
+    for (name, mode) in modes {
+        let t = Instant::now();
+        let lib = RuleLibrary::generate(&Hextiling::new(s, mode).unwrap(), RuleParams::default()).unwrap();
+        let sets: Vec<Vec<DVec2>> =
+            SEEDS.map(|seed| sample_centroids(&lib, Root::from_seed(&lib, seed), COUNT).unwrap()).collect();
+        let refs: Vec<&[DVec2]> = sets.iter().map(|p| p.as_slice()).collect();
+        let n = refs.iter().map(|p| p.len()).sum::<usize>() as f64 / refs.len() as f64;
+        let p = max_peak_amplitude(&refs, 3.0, 3.0 * n.sqrt());
+        eprintln!(
+            "{name}: peak {:.4} at {:.3}√N, predicted shell {:.4} ({:.1?})",
+            p.amplitude,
+            p.at_f_over_sqrt_n,
+            lib.balance().max_shell_amplitude,
+            t.elapsed()
+        );
+    }
+}

@@ -193,3 +193,26 @@ fn binary_point_files_give_the_same_spectrum_as_csv() {
     let b = json_of(&["spectrum", bin.to_str().unwrap(), "--json"]);
     assert_eq!(a, b);
 }
+
+/// `--png2d`: the 2D amplitude plot with peaks circled. A hexagonal lattice has peaks (red
+/// circles drawn), white noise none; a bad `--mark` is refused.
+#[test]
+fn png2d_marks_peaks_of_a_lattice_and_none_of_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let red_pixels = |points: &str, name: &str| {
+        let png = dir.path().join(name);
+        let o = trihex(&["spectrum", points, "--png2d", png.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let img = image::open(&png).expect("the PNG decodes").to_rgb8();
+        assert_eq!(img.dimensions(), (900, 900));
+        img.pixels().filter(|p| p.0[0] > 200 && p.0[1] < 60 && p.0[2] < 60).count()
+    };
+    let hex = baseline(dir.path(), "hex", 1024, 1);
+    let white = baseline(dir.path(), "white", 16384, 1);
+    assert!(red_pixels(&hex, "hex.png") > 100, "lattice peaks are circled");
+    assert_eq!(red_pixels(&white, "white.png"), 0, "white noise has no peak ≥ 0.1");
+    let o =
+        trihex(&["spectrum", &white, "--png2d", dir.path().join("x.png").to_str().unwrap(), "--mark", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!dir.path().join("x.png").exists());
+}
