@@ -8,10 +8,8 @@ use clap::ValueEnum;
 use trihex::DVec2;
 use trihex::baseline;
 use trihex::density::{ImageLimits, load_darkness};
-use trihex::points::{write_points_binary, write_points_csv};
 
-/// Largest point count accepted (16 bytes a point in memory, about 40 bytes a line on disk).
-const MAX_POINTS: usize = 100_000_000;
+use super::output::{check_point_count, write_xy};
 
 /// The reference sets.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -56,16 +54,7 @@ pub struct Args {
 
 /// Runs `trihex baseline`.
 pub fn run(args: &Args) -> Result<()> {
-    if args.count == 0 {
-        bail!("-n 0: a point set needs at least one point");
-    }
-    if args.count > MAX_POINTS {
-        bail!(
-            "-n {}: more than {MAX_POINTS} points (would need {} MiB)",
-            args.count,
-            (args.count * 16) >> 20
-        );
-    }
+    check_point_count("-n", args.count)?;
     let side = (args.count as f64).sqrt().round().max(1.0) as usize;
     let points: Vec<DVec2> = match (&args.density, args.kind) {
         (None, Kind::White) => baseline::white_noise(args.count, args.seed),
@@ -96,12 +85,5 @@ pub fn run(args: &Args) -> Result<()> {
             bail!("--density works with `white` and `jitter`, not `{name}`")
         }
     };
-    let rows: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
-    let rows = rows.iter().map(|r| r.as_slice());
-    if args.output.extension().is_some_and(|e| e == "thp") {
-        write_points_binary(&args.output, &["x", "y"], rows)?;
-    } else {
-        write_points_csv(&args.output, &["x", "y"], rows)?;
-    }
-    Ok(())
+    write_xy(&args.output, &points)
 }

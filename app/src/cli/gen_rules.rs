@@ -4,22 +4,16 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use trihex::tiling::library_file::{encode, write_library};
-use trihex::tiling::{LibraryKey, MAX_POLYHEX_CELLS};
+
+use super::tiling_args::TilingArgs;
 
 /// Arguments of `trihex gen-rules`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Subdivision factor λ: 7, 19, 37 or 61.
-    #[arg(long, value_name = "L", default_value_t = 37)]
-    lambda: u32,
-    /// Polyhex size m (cells per tile): 1 to 4.
-    #[arg(long, value_name = "M", default_value_t = 3)]
-    polyhex: u32,
-    /// Regular hextiles (no border shuffling): the control of spectral tests.
-    #[arg(long)]
-    regular: bool,
+    #[command(flatten)]
+    tiling: TilingArgs,
     /// Output file (default: resources/rules/lambda<L>_m<M>[_regular].thr).
     #[arg(short = 'o', long = "output", value_name = "FILE.thr")]
     output: Option<PathBuf>,
@@ -27,11 +21,7 @@ pub struct Args {
 
 /// Runs `trihex gen-rules`.
 pub fn run(args: &Args) -> Result<()> {
-    let key = LibraryKey { lambda: args.lambda, polyhex: args.polyhex, regular: args.regular };
-    key.subdivision().with_context(|| format!("--lambda {}", args.lambda))?;
-    if !(1..=MAX_POLYHEX_CELLS).contains(&args.polyhex) {
-        bail!("--polyhex {}: the polyhex size must be 1 to {MAX_POLYHEX_CELLS}", args.polyhex);
-    }
+    let key = args.tiling.key()?;
     let path = args.output.clone().unwrap_or_else(|| Path::new("resources/rules").join(key.file_name()));
     let start = Instant::now();
     let library = key.generate().with_context(|| format!("generating the rules of {key}"))?;

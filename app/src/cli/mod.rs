@@ -7,10 +7,12 @@ mod baseline;
 mod density_error;
 mod gen_rules;
 mod input;
+mod output;
 mod sample;
 mod spectrum;
 mod stats;
 mod tiles;
+mod tiling_args;
 
 use clap::{Parser, Subcommand};
 

@@ -3,13 +3,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use clap::ValueEnum;
-use trihex::points::{write_points_binary, write_points_csv};
-use trihex::tiling::{LibraryKey, Root, UniformPlan, library, sample_centroids_with};
+use trihex::tiling::{Root, UniformPlan, sample_centroids_with};
 
-/// Largest point count accepted (as `trihex baseline`: 16 bytes a point in memory).
-const MAX_POINTS: usize = 100_000_000;
+use super::output::{check_point_count, write_xy};
+use super::tiling_args::TilingArgs;
 
 /// Where each tile's sample sits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -29,15 +28,8 @@ pub struct Args {
     /// least N tiles in the square, inside a centred zoom sized for N (see --rank-prefix).
     #[arg(short = 'n', long = "count", value_name = "N")]
     count: usize,
-    /// Subdivision factor λ (7, 19, 37 or 61).
-    #[arg(long, default_value_t = 37)]
-    lambda: u32,
-    /// Hexes per tile m (1 to 4; 3: trihexes).
-    #[arg(long, default_value_t = 3)]
-    polyhex: u32,
-    /// Use the regular tiling (no border shuffling): the control with spectral peaks.
-    #[arg(long)]
-    regular: bool,
+    #[command(flatten)]
+    tiling: TilingArgs,
     /// Lay the count out by rank instead: the whole square, every level-(L−1) tile and its
     /// children of rank < r (the layout offsets and adaptive sampling use; without offsets
     /// it repeats the parents' lattice, with spectral peaks near 1.86√N/√r).
@@ -53,18 +45,8 @@ pub struct Args {
 
 /// Runs `trihex sample`.
 pub fn run(args: &Args) -> Result<()> {
-    if args.count == 0 {
-        bail!("--count 0: a point set needs at least one point");
-    }
-    if args.count > MAX_POINTS {
-        bail!(
-            "--count {}: more than {MAX_POINTS} points (would need {} MiB)",
-            args.count,
-            (args.count * 16) >> 20
-        );
-    }
-    let key = LibraryKey { lambda: args.lambda, polyhex: args.polyhex, regular: args.regular };
-    let lib = library(key).with_context(|| format!("no tile library for {key}"))?;
+    check_point_count("--count", args.count)?;
+    let lib = args.tiling.library()?;
     let points = match args.lut {
         Lut::None => {
             let root = Root::from_seed(lib, args.seed);
@@ -76,12 +58,5 @@ pub fn run(args: &Args) -> Result<()> {
             sample_centroids_with(lib, root, &plan)?
         }
     };
-    let rows: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
-    let rows = rows.iter().map(|r| r.as_slice());
-    if args.output.extension().is_some_and(|e| e == "thp") {
-        write_points_binary(&args.output, &["x", "y"], rows)?;
-    } else {
-        write_points_csv(&args.output, &["x", "y"], rows)?;
-    }
-    Ok(())
+    write_xy(&args.output, &points)
 }

@@ -5,21 +5,16 @@
 
 use anyhow::{Context, Result};
 use serde_json::json;
+use trihex::tiling::admissible_triplets;
 use trihex::tiling::collar::CollarSet;
-use trihex::tiling::{LibraryKey, admissible_triplets, library};
+
+use super::tiling_args::TilingArgs;
 
 /// Arguments of `trihex stats`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Subdivision factor λ (7, 19, 37 or 61).
-    #[arg(long, default_value_t = 37)]
-    lambda: u32,
-    /// Polyhex size m (1 to 4; 3: trihexes).
-    #[arg(long, default_value_t = 3)]
-    polyhex: u32,
-    /// The regular tiling (no border shuffling).
-    #[arg(long)]
-    regular: bool,
+    #[command(flatten)]
+    tiling: TilingArgs,
     /// Print one JSON object on stdout (else an aligned table).
     #[arg(long)]
     json: bool,
@@ -30,10 +25,10 @@ const TABLE1_MAX_N: u32 = 7;
 
 /// Runs `trihex stats`.
 pub fn run(args: &Args) -> Result<()> {
-    let key = LibraryKey { lambda: args.lambda, polyhex: args.polyhex, regular: args.regular };
+    let key = args.tiling.key()?;
     let triplets: Vec<usize> =
         (1..=TABLE1_MAX_N).map(|n| admissible_triplets(n).map(|t| t.len())).collect::<Result<_, _>>()?;
-    let lib = library(key).with_context(|| format!("rule library for {key}"))?;
+    let lib = args.tiling.library()?;
     let report = lib.validate();
     let rules_valid = report.is_ok();
     let collars = CollarSet::build(lib).with_context(|| format!("collared ids for {key}"))?;

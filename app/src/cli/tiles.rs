@@ -19,12 +19,13 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::PathBuf;
 
+use super::tiling_args::TilingArgs;
 use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 use trihex::DVec2;
-use trihex::lattice::{Cell, LevelFrame, Subdivision};
+use trihex::lattice::{Cell, LevelFrame};
 use trihex::tiling::traverse::{HEX_CIRCUMRADIUS, ROOT_SIDE, tiles_per_unit_square, unit_from_level0};
-use trihex::tiling::{Levels, LibraryKey, Query, Rect, Root, RuleLibrary, Tile, Traverser, library};
+use trihex::tiling::{Levels, Query, Rect, Root, RuleLibrary, Tile, Traverser, library};
 
 /// Largest estimated number of CSV rows (about 60 bytes a row: 120 MB).
 const MAX_CSV_TILES: f64 = 2_000_000.0;
@@ -59,15 +60,8 @@ pub struct Args {
     /// The level K drawn (CSV: the deepest level listed).
     #[arg(long, value_name = "K")]
     level: u32,
-    /// Subdivision factor λ (7, 19, 37 or 61).
-    #[arg(long, default_value_t = 37)]
-    lambda: u32,
-    /// Hexes per tile m (1 to 4; 3: trihexes).
-    #[arg(long, default_value_t = 3)]
-    polyhex: u32,
-    /// The regular tiling (no border shuffling).
-    #[arg(long)]
-    regular: bool,
+    #[command(flatten)]
+    tiling: TilingArgs,
     /// Seed choosing the root tile's shape.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -131,21 +125,14 @@ fn estimate(lambda: u32, m: usize, level: u32, side: f64) -> f64 {
 /// Runs `trihex tiles`.
 pub fn run(args: &Args) -> Result<()> {
     let window = Window::from_values(args.window.as_deref())?;
-    let key = LibraryKey { lambda: args.lambda, polyhex: args.polyhex, regular: args.regular };
-    let s = Subdivision::from_lambda(args.lambda)?;
-    if !(1..=trihex::tiling::MAX_POLYHEX_CELLS).contains(&args.polyhex) {
-        bail!(
-            "--polyhex {}: polyhex size m must be 1 to {}",
-            args.polyhex,
-            trihex::tiling::MAX_POLYHEX_CELLS
-        );
-    }
+    let key = args.tiling.key()?;
+    let s = key.subdivision()?;
     s.check_level(args.level).with_context(|| format!("--level {}", args.level))?;
-    let m = args.polyhex as usize;
+    let m = key.polyhex as usize;
     let (count, limit, what) = if args.svg.is_some() {
-        (estimate(args.lambda, m, args.level, window.side), MAX_SVG_TILES, "SVG tiles")
+        (estimate(key.lambda, m, args.level, window.side), MAX_SVG_TILES, "SVG tiles")
     } else {
-        let rows: f64 = (0..=args.level).map(|k| estimate(args.lambda, m, k, window.side)).sum();
+        let rows: f64 = (0..=args.level).map(|k| estimate(key.lambda, m, k, window.side)).sum();
         (rows, MAX_CSV_TILES, "CSV rows")
     };
     if count > limit {
@@ -326,9 +313,9 @@ fn draw_svg(traverser: &mut Traverser<'_>, args: &Args, window: Window) -> Resul
     let _ = writeln!(
         svg,
         "<!-- trihex tiles: lambda {} m {}{} seed {} level {} window {} {} {} color {:?}; {drawn} tiles -->",
-        args.lambda,
-        args.polyhex,
-        if args.regular { " regular" } else { "" },
+        args.tiling.lambda,
+        args.tiling.polyhex,
+        if args.tiling.regular { " regular" } else { "" },
         args.seed,
         args.level,
         window.origin.x,

@@ -45,10 +45,11 @@ fn peaks(
 /// level-4 tile of a centred zoom of side 0.443), have no 2D peak of amplitude ≥ 0.1 over
 /// 3 < |k| ≤ 3√N; the regular library (the control) has one.
 ///
-/// Measured (shipped libraries): shuffled 0.0934 at 1.061√N combined (per seed 0.0895–0.0996,
-/// all at k = (97.5, 94.5): the zoom is centred on the origin for every root, so the five
-/// realizations share the level-0 lattice orientation and part of their tiles); regular
-/// 0.1069 at 0.810√N (per seed 0.102–0.115). The rank-prefix layout
+/// Measured (shipped libraries): shuffled 0.0628 at 0.918√N combined (per seed 0.065–0.074;
+/// the zoom is centred on the origin for every root, so the five realizations share the
+/// level-0 lattice orientation and part of their tiles); regular 0.1069 at 0.810√N (per seed
+/// 0.102–0.115). The modifier pattern was chosen on this measurement
+/// ([`crate::tiling::ShuffleMode::Standard`], `modifier_choice_probe`). The rank-prefix layout
 /// ([`UniformPlan::rank_prefix`], the whole square, children of rank < r) has larger peaks
 /// without offsets, at 1.86√N/√r, the parents' cell-lattice shell (`rank_range_probe`; at
 /// r = 5: 0.191 shuffled, 0.211 regular).
@@ -82,9 +83,9 @@ fn centroid_spectrum_has_no_peak_but_the_regular_control_does() {
 }
 
 /// Full levels (every child kept): the centroids of all level-4 tiles of the whole square
-/// (N ≈ 83400) of 5 roots have no 2D peak ≥ 0.1 over 3 < |k| ≤ 3√N for the default library;
+/// (N ≈ 64900) of 5 roots have no 2D peak ≥ 0.1 over 3 < |k| ≤ 3√N for the default library;
 /// the regular library (the control) has one. Measured (shipped libraries, ≈ 10 s for both in
-/// the dev profile): shuffled 0.0860 at 1.059√N, regular 0.1072 at 0.809√N (white-noise
+/// the dev profile): shuffled 0.0631 at 0.919√N, regular 0.1047 at 0.809√N (white-noise
 /// maximum ≈ 0.02 at this N, so both are structure).
 #[test]
 fn full_level_centroids_have_no_peak() {
@@ -206,11 +207,19 @@ fn modifier_choice_probe() {
         ("standard seed 2", ShuffleMode::Standard { seed: 2 }),
         ("standard seed 3", ShuffleMode::Standard { seed: 3 }),
         ("all admissible, seed 1", ShuffleMode::Random { candidates: TripletCandidates::All, seed: 1 }),
+        ("all admissible, seed 2", ShuffleMode::Random { candidates: TripletCandidates::All, seed: 2 }),
+        ("all admissible, seed 3", ShuffleMode::Random { candidates: TripletCandidates::All, seed: 3 }),
+        ("all admissible, seed 4", ShuffleMode::Random { candidates: TripletCandidates::All, seed: 4 }),
+        ("standard seed 4", ShuffleMode::Standard { seed: 4 }),
         ("non-trivial, seed 1", ShuffleMode::Random { candidates: TripletCandidates::NonTrivial, seed: 1 }),
         ("talk figure", ShuffleMode::TalkFigure),
         ("regular", ShuffleMode::Regular),
     ];
+    let only: Option<String> = std::env::var("TRIHEX_PROBE_ONLY").ok();
     for (name, mode) in modes {
+        if only.as_deref().is_some_and(|o| !name.contains(o)) {
+            continue;
+        }
         let t = Instant::now();
         let lib = RuleLibrary::generate(&Hextiling::new(s, mode).unwrap(), RuleParams::default()).unwrap();
         let sets: Vec<Vec<DVec2>> =

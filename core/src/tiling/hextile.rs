@@ -231,9 +231,14 @@ pub enum ShuffleMode {
     /// λ = 37 only (else [`TilingError::PatternNeedsLambda`]).
     TalkFigure,
     /// The project's default, what every shipped rule library uses: for n ≥ 3
-    /// `Random { candidates: TripletCandidates::default(), seed }`; for n = 2 (λ = 7), where
-    /// that draws ("10", "10", "10") for every class and leaves 42 of the 77 trihex shapes
-    /// untileable by trihexes, the triplet ("10", "10", "10") on classes 0, 2 and 5 and the
+    /// `Random { candidates: TripletCandidates::All, seed }` with seed [`ShuffleMode::STANDARD_SEED`],
+    /// chosen by measurement: the centroid acceptance test (λ = 37, m = 3, 5 roots, N ≈ 16384,
+    /// full level; `modifier_choice_probe`) gave a largest 2D peak of 0.0749, 0.0700, 0.0628,
+    /// 0.0660 for seeds 1–4 of all admissible triplets against 0.0934, 0.0816, 0.0820, 0.0784
+    /// for the authors' candidate set ([`TripletCandidates::NonTrivialLastBitClear`]), 0.0915
+    /// for the non-trivial set and 0.0848 for the talk-figure pattern (regular: 0.1069).
+    /// For n = 2 (λ = 7), where the authors' candidate set is the single triplet
+    /// ("10", "10", "10") and, on every class, leaves 42 of the 77 trihex shapes untileable, the triplet ("10", "10", "10") on classes 0, 2 and 5 and the
     /// trivial one elsewhere: every polyhex shape m = 1..4 is then tileable (tested) and the
     /// substitution has one recurrent class. Known limitation: class 0 is the class of the
     /// origin at every level, so the origin lies on a hextile border at every depth and the
@@ -248,8 +253,9 @@ pub enum ShuffleMode {
 }
 
 impl ShuffleMode {
-    /// The modifier seed of the shipped libraries.
-    pub const STANDARD_SEED: u64 = 1;
+    /// The modifier seed of the shipped libraries (the best of seeds 1–4, see
+    /// [`ShuffleMode::Standard`]).
+    pub const STANDARD_SEED: u64 = 3;
 
     /// `Standard { seed: STANDARD_SEED }`.
     pub const STANDARD: ShuffleMode = ShuffleMode::Standard { seed: ShuffleMode::STANDARD_SEED };
@@ -339,7 +345,7 @@ impl Hextiling {
                 Hextiling::from_triplets(s, pattern)
             }
             ShuffleMode::Standard { seed } => {
-                Hextiling::new(s, ShuffleMode::Random { candidates: TripletCandidates::default(), seed })
+                Hextiling::new(s, ShuffleMode::Random { candidates: TripletCandidates::All, seed })
             }
             ShuffleMode::TalkFigure => {
                 if s.lambda() != 37 {

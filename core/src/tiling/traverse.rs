@@ -6,16 +6,16 @@
 //! A [`Root`] is one level-0 tile: reference hex [`Cell::ORIGIN`], shape chosen by a seed
 //! among the library's shapes ([`Root::from_seed`]). Everything is sampled in the square
 //! [−[`ROOT_HALF_WIDTH`], +[`ROOT_HALF_WIDTH`]]² of level-0 units centred on the root's
-//! reference hex, as the authors do; they use 0.21 for λ = 37, we use 0.17 for every λ: the
+//! reference hex, as the authors do; they use 0.21 for λ = 37, we use 0.15 for every λ: the
 //! square must lie inside the region the origin hex's descendants cover at every depth (its
-//! fractal border comes within 0.1905 of the centre for λ = 19, 0.2536 for λ = 37 and 0.2694
+//! fractal border comes within 0.1663 of the centre for λ = 19, 0.2516 for λ = 37 and 0.2814
 //! for λ = 61, measured by `origin_hex_region_holds_the_square`), and then every root of every
 //! m covers it (the coverage test below also checks all 407 default roots). For λ = 7 the
 //! standard pattern puts the origin on a border at every depth: some λ = 7 roots leave holes
 //! in the square (a known limitation of that λ, see [`super::ShuffleMode::Standard`]). The square maps onto the **unit square** of the
 //! point-file convention (README "point-file convention"):
 //!
-//! unit = (level0 + (0.17, 0.17)) / 0.34,
+//! unit = (level0 + (0.15, 0.15)) / 0.30,
 //!
 //! x to the right and **y up** in both (the level-0 plane is that of [`Cell::center`], whose
 //! basis e2 = (1/2, √3/2) points up), an isotropic scaling, so discs stay discs.
@@ -45,8 +45,8 @@ use crate::DVec2;
 use crate::lattice::{Cell, LatticeError, LevelFrame, Subdivision};
 
 /// Half the side of the sampling square, in level-0 units: the unit square is
-/// [−0.17, 0.17]² of the root's plane (ALGORITHM.md §4; see the [module docs](self)).
-pub const ROOT_HALF_WIDTH: f64 = 0.17;
+/// [−0.15, 0.15]² of the root's plane (ALGORITHM.md §4; see the [module docs](self)).
+pub const ROOT_HALF_WIDTH: f64 = 0.15;
 
 /// Side of the sampling square in level-0 units (2·[`ROOT_HALF_WIDTH`]).
 pub const ROOT_SIDE: f64 = 2.0 * ROOT_HALF_WIDTH;
@@ -524,7 +524,7 @@ fn entry_geometry(frame: &LevelFrame, bounds: &ShapeBounds, tile: &Tile) -> (DVe
 }
 
 /// Expected number of level-`level` tiles whose centroid lies in the unit square:
-/// (side 0.34)² / (m·(√3/2)·λ^{−level}), the square's level-0 area over a tile's area.
+/// (side 0.30)² / (m·(√3/2)·λ^{−level}), the square's level-0 area over a tile's area.
 pub fn tiles_per_unit_square(lambda: u32, m: usize, level: u32) -> f64 {
     let tile_area = m as f64 * 3f64.sqrt() / 2.0 / f64::from(lambda).powi(level as i32);
     ROOT_SIDE * ROOT_SIDE / tile_area
@@ -532,7 +532,7 @@ pub fn tiles_per_unit_square(lambda: u32, m: usize, level: u32) -> f64 {
 
 /// How a uniform sampling of about `count` points is laid out (ALGORITHM.md §7).
 ///
-/// Two rules, both with N_k = [`tiles_per_unit_square`] (about λ^k·0.1335/m) and L the smallest
+/// Two rules, both with N_k = [`tiles_per_unit_square`] (about λ^k·0.1039/m) and L the smallest
 /// level ≥ 1 with N_L ≥ count:
 ///
 /// - [`UniformPlan::new`], **full level** (the default, what `sample --lut none` uses): every
@@ -721,7 +721,7 @@ mod tests {
     }
 
     /// The level-k cells meeting the level-0 square [−h, h]² that no level-k tile of the
-    /// root's traversal of the unit-square region [(0.17 − h)/0.34, (0.17 + h)/0.34]² holds.
+    /// root's traversal of the unit-square region [(0.15 − h)/0.30, (0.15 + h)/0.30]² holds.
     pub(super) fn uncovered(
         lib: &RuleLibrary,
         root: Root,
@@ -983,11 +983,11 @@ mod tests {
         assert_eq!((plan.level, plan.rank_range), (prefix.level, 7));
         assert!((plan.side - (1000.0 / n(plan.level)).sqrt()).abs() < 1e-12 && plan.side <= 1.0);
         assert!((plan.expected - 1000.0).abs() < 1e-6);
-        // N_1 ≈ 0.31 < 1 ≤ N_2 ≈ 2.2.
+        // N_1 ≈ 0.24 < 1 ≤ N_2 ≈ 1.7.
         assert_eq!(UniformPlan::new(lib, 1).unwrap().level, 2);
         assert!(matches!(UniformPlan::new(lib, 0), Err(TraverseError::ZeroCount)));
-        // Depth limits: level 5 of λ = 7, m = 3 holds about 748 points.
-        assert_eq!(UniformPlan::for_depth(7, 3, 5, 740).unwrap().level, 5);
+        // Depth limits: level 5 of λ = 7, m = 3 holds about 582 points.
+        assert_eq!(UniformPlan::for_depth(7, 3, 5, 580).unwrap().level, 5);
         assert!(matches!(
             UniformPlan::for_depth(7, 3, 5, 1000),
             Err(TraverseError::CountTooLarge { level: 6, max_level: 5, .. })
@@ -1014,7 +1014,7 @@ mod tests {
         assert!(Root::with_shape_index(lib, 77).is_err());
         // The mapping: the square's corners are the unit square's.
         assert_eq!(unit_from_level0(DVec2::splat(-ROOT_HALF_WIDTH)), DVec2::ZERO);
-        assert!((unit_from_level0(DVec2::new(0.17, 0.0)) - DVec2::new(1.0, 0.5)).length() < 1e-15);
-        assert!((level0_from_unit(DVec2::new(0.25, 0.75)) - DVec2::new(-0.085, 0.085)).length() < 1e-15);
+        assert!((unit_from_level0(DVec2::new(0.15, 0.0)) - DVec2::new(1.0, 0.5)).length() < 1e-15);
+        assert!((level0_from_unit(DVec2::new(0.25, 0.75)) - DVec2::new(-0.075, 0.075)).length() < 1e-15);
     }
 }

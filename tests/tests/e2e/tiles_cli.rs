@@ -130,7 +130,7 @@ fn svg_is_well_formed_and_zooms() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("t.svg");
     for extra in
-        [&["--level", "3"][..], &["--level", "5", "--window", "0.4", "0.4", "0.2", "--color", "rank"]]
+        [&["--level", "4"][..], &["--level", "5", "--window", "0.4", "0.4", "0.2", "--color", "rank"]]
     {
         let mut args = extra.to_vec();
         args.extend_from_slice(&["--svg", out.to_str().unwrap()]);
