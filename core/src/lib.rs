@@ -9,6 +9,7 @@
 //! - [`points`]: point sets and the point-file formats (CSV, binary), with the domain convention.
 //! - [`density`]: densities for sampling and measurement: the [`density::Density`] trait,
 //!   image densities with a user mapping and a max/sum pyramid, procedural densities.
+//! - [`export`]: SVG pages of stipples for print and pen plotters, with plotter ordering.
 //! - [`spectrum`]: Fourier analysis of point sets (periodogram, radial power, anisotropy,
 //!   scalars, peak amplitude, pair correlation, spacing statistics).
 //! - [`metrics`]: how well a point set reproduces a density (cell error, z-scores, PSNR/SSIM).
@@ -23,6 +24,7 @@
 pub mod atomic_write;
 pub mod baseline;
 pub mod density;
+pub mod export;
 pub mod lattice;
 pub mod metrics;
 pub mod points;

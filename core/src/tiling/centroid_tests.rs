@@ -52,7 +52,7 @@ fn peaks(
 /// ([`crate::tiling::ShuffleMode::Standard`], `modifier_choice_probe`). The rank-prefix layout
 /// ([`UniformPlan::rank_prefix`], the whole square, children of rank < r) has larger peaks
 /// without offsets, at 1.86√N/√r, the parents' cell-lattice shell (`rank_range_probe`; at
-/// r = 5: 0.191 shuffled, 0.211 regular).
+/// r = 5, measured with the authors' candidate set: 0.191 shuffled, 0.211 regular).
 #[test]
 fn centroid_spectrum_has_no_peak_but_the_regular_control_does() {
     let t = Instant::now();

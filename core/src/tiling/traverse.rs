@@ -543,9 +543,9 @@ pub fn tiles_per_unit_square(lambda: u32, m: usize, level: u32) -> f64 {
 /// - [`UniformPlan::rank_prefix`]: the whole square, every level-(L−1) tile, and its children
 ///   of rank < r, r = round(count / N_{L−1}) clamped to 1..=λ (within a factor 1 ± 1/(2r) of
 ///   the count). This is how offsets and adaptive thresholds use ranks; *without* offsets a
-///   rank prefix repeats its parents' lattice: measured on the default library at r = 5
-///   (N ≈ 17200), a 2D peak of 0.191 at 1.86√N/√r, against 0.06–0.09 for full levels
-///   (`rank_range_probe` in the centroid tests).
+///   rank prefix repeats its parents' lattice: measured at r = 5 (N ≈ 17200, with the
+///   authors' modifier candidate set and a 0.42 square), a 2D peak of 0.191 at 1.86√N/√r,
+///   against 0.06–0.09 for full levels (`rank_range_probe` in the centroid tests).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UniformPlan {
     /// The final level L (≥ 1).

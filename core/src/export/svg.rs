@@ -1,0 +1,343 @@
+//! SVG export of stipples for print and pen plotters (APP.md "SVG export").
+//!
+//! - Physical size: `width`/`height` in mm and a `viewBox` in mm (1 user unit = 1 mm); the
+//!   domain (y up) is fitted, centred and uniformly scaled, inside the page minus margins
+//!   (SVG y down).
+//! - One Inkscape layer `1 stipples` with the style on the group and one element per dot.
+//! - Screen/print: `<circle>`; plotter mode: each dot a closed polyline path (a small
+//!   polygon of the dot's radius, never a single-point path), in a short pen-up order
+//!   ([`super::order::plotter_order`]).
+//! - Coordinates with 2 decimals (0.01 mm); the generator's parameters in a metadata comment;
+//!   written to a temporary file and renamed.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+use super::order::{plotter_order, travel};
+use crate::DVec2;
+use crate::atomic_write::write_atomically;
+use crate::points::Domain;
+
+/// Errors of the SVG export, naming the offending value.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// A page size that is not `A0`–`A6`, `Letter`, `Legal` or `WxHmm`.
+    #[error("page {0:?} is not A0–A6, Letter, Legal or WIDTHxHEIGHTmm (e.g. 300x200mm)")]
+    BadPage(String),
+    /// A page, margin or dot size that is not finite and positive, or margins that leave no
+    /// room.
+    #[error("{what} = {value} mm is not usable ({why})")]
+    BadSize {
+        /// The parameter.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// Why.
+        why: &'static str,
+    },
+    /// A dot that is not finite.
+    #[error("dot {index} at ({x}, {y}) with radius {r} is not finite")]
+    BadDot {
+        /// Its index.
+        index: usize,
+        /// x.
+        x: f64,
+        /// y.
+        y: f64,
+        /// radius (mm).
+        r: f64,
+    },
+    /// Writing failed.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+/// A page in millimetres with uniform margins.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Page {
+    /// Width (mm).
+    pub width_mm: f64,
+    /// Height (mm).
+    pub height_mm: f64,
+    /// Margin on every side (mm).
+    pub margin_mm: f64,
+}
+
+impl Page {
+    /// Parses `A0`..`A6` (portrait), `Letter`, `Legal` or `WxHmm` (e.g. `300x200mm`), with a
+    /// margin in mm; checks that something fits inside the margins.
+    pub fn parse(text: &str, margin_mm: f64) -> Result<Page, ExportError> {
+        let t = text.trim();
+        let (w, h) = match t.to_ascii_lowercase().as_str() {
+            "a0" => (841.0, 1189.0),
+            "a1" => (594.0, 841.0),
+            "a2" => (420.0, 594.0),
+            "a3" => (297.0, 420.0),
+            "a4" => (210.0, 297.0),
+            "a5" => (148.0, 210.0),
+            "a6" => (105.0, 148.0),
+            "letter" => (215.9, 279.4),
+            "legal" => (215.9, 355.6),
+            other => {
+                let body = other.strip_suffix("mm").ok_or_else(|| ExportError::BadPage(t.to_string()))?;
+                let (a, b) = body.split_once('x').ok_or_else(|| ExportError::BadPage(t.to_string()))?;
+                let parse =
+                    |s: &str| s.trim().parse::<f64>().map_err(|_| ExportError::BadPage(t.to_string()));
+                (parse(a)?, parse(b)?)
+            }
+        };
+        let page = Page { width_mm: w, height_mm: h, margin_mm };
+        page.validate()?;
+        Ok(page)
+    }
+
+    /// Checks sizes: finite, positive page up to 10 m, margin ≥ 0 leaving room.
+    pub fn validate(&self) -> Result<(), ExportError> {
+        for (what, value) in [("page width", self.width_mm), ("page height", self.height_mm)] {
+            if !(value.is_finite() && value > 0.0 && value <= 10_000.0) {
+                return Err(ExportError::BadSize { what, value, why: "must be in (0, 10000]" });
+            }
+        }
+        let m = self.margin_mm;
+        if !(m.is_finite() && m >= 0.0 && 2.0 * m < self.width_mm.min(self.height_mm)) {
+            return Err(ExportError::BadSize {
+                what: "margin",
+                value: m,
+                why: "must be ≥ 0 and leave room on the page",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// How dots are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DotStyle {
+    /// `<circle>` elements, filled (screen and print).
+    Circle,
+    /// Closed polygon paths of this many sides, one per dot, ordered for a pen plotter.
+    Plotter {
+        /// Sides of each dot's polygon (≥ 3).
+        sides: u32,
+    },
+}
+
+/// Options of [`write_svg`].
+#[derive(Clone, Debug)]
+pub struct SvgOptions {
+    /// The page.
+    pub page: Page,
+    /// The domain the dots live in (fitted into the page).
+    pub domain: Domain,
+    /// Circles or plotter paths.
+    pub style: DotStyle,
+    /// Fill / stroke colour (any SVG colour).
+    pub colour: String,
+    /// Pen width for plotter paths (mm).
+    pub pen_mm: f64,
+    /// Lines of the metadata comment (`key: value`), e.g. the generator's parameters.
+    pub metadata: Vec<(String, String)>,
+}
+
+/// What [`write_svg`] wrote.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SvgReport {
+    /// Dots written.
+    pub dots: usize,
+    /// Pen-up travel in the written order (mm; plotter mode, else in input order).
+    pub pen_up_mm: f64,
+    /// Pen-up travel in input order (mm), the baseline of the ordering.
+    pub pen_up_input_order_mm: f64,
+    /// Scale: mm per domain unit.
+    pub mm_per_unit: f64,
+}
+
+/// The fit of a domain into a page: page_mm = offset + scale·(x, height − y).
+fn fit(domain: Domain, page: &Page) -> (f64, DVec2) {
+    let (aw, ah) = (page.width_mm - 2.0 * page.margin_mm, page.height_mm - 2.0 * page.margin_mm);
+    let scale = (aw / domain.width).min(ah / domain.height);
+    let used = DVec2::new(domain.width, domain.height) * scale;
+    let offset = DVec2::new(page.margin_mm + 0.5 * (aw - used.x), page.margin_mm + 0.5 * (ah - used.y));
+    (scale, offset)
+}
+
+/// Escapes text for an XML comment (no `--`).
+fn comment_safe(s: &str) -> String {
+    s.replace("--", "- -").replace(['<', '>'], "")
+}
+
+/// Writes the dots (positions in `options.domain` units, y up; radii in mm) as an SVG page
+/// (see the [module docs](self)), atomically.
+pub fn write_svg(
+    path: &Path,
+    points: &[DVec2],
+    radii_mm: &[f64],
+    options: &SvgOptions,
+) -> Result<SvgReport, ExportError> {
+    options.page.validate()?;
+    if !(options.pen_mm.is_finite() && options.pen_mm > 0.0 && options.pen_mm <= 50.0) {
+        return Err(ExportError::BadSize {
+            what: "pen width",
+            value: options.pen_mm,
+            why: "must be in (0, 50]",
+        });
+    }
+    for (i, (p, &r)) in points.iter().zip(radii_mm).enumerate() {
+        if !(p.is_finite() && r.is_finite() && r >= 0.0) {
+            return Err(ExportError::BadDot { index: i, x: p.x, y: p.y, r });
+        }
+    }
+    let n = points.len().min(radii_mm.len());
+    let (scale, offset) = fit(options.domain, &options.page);
+    let to_page = |p: DVec2| offset + DVec2::new(p.x, options.domain.height - p.y) * scale;
+    let page_pts: Vec<DVec2> = points[..n].iter().map(|&p| to_page(p)).collect();
+    let input: Vec<usize> = (0..n).collect();
+    let order = match options.style {
+        DotStyle::Circle => input.clone(),
+        DotStyle::Plotter { .. } => plotter_order(&page_pts, 24, 6),
+    };
+    let (w, h) = (options.page.width_mm, options.page.height_mm);
+    let mut s = String::with_capacity(64 * n + 1024);
+    let _ = writeln!(s, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" width="{w}mm" height="{h}mm" viewBox="0 0 {w} {h}">"#
+    );
+    let _ = writeln!(s, "<!-- trihex stipples: {n} dots");
+    for (k, v) in &options.metadata {
+        let _ = writeln!(s, "  {}: {}", comment_safe(k), comment_safe(v));
+    }
+    let _ = writeln!(s, "-->");
+    let colour = comment_safe(&options.colour).replace('"', "");
+    match options.style {
+        DotStyle::Circle => {
+            let _ = writeln!(
+                s,
+                r#"<g inkscape:groupmode="layer" inkscape:label="1 stipples" fill="{colour}" stroke="none">"#
+            );
+            for &i in &order {
+                let p = page_pts[i];
+                let _ = writeln!(
+                    s,
+                    r#"<circle cx="{:.2}" cy="{:.2}" r="{:.2}"/>"#,
+                    p.x,
+                    p.y,
+                    radii_mm[i].max(0.005)
+                );
+            }
+        }
+        DotStyle::Plotter { sides } => {
+            let sides = sides.max(3);
+            let _ = writeln!(
+                s,
+                r#"<g inkscape:groupmode="layer" inkscape:label="1 stipples" fill="none" stroke="{colour}" stroke-width="{:.2}" stroke-linejoin="round">"#,
+                options.pen_mm
+            );
+            for &i in &order {
+                let (p, r) = (page_pts[i], radii_mm[i].max(0.01));
+                let _ = write!(s, r#"<path d="M{:.2},{:.2}"#, p.x + r, p.y);
+                for k in 1..sides {
+                    let t = std::f64::consts::TAU * f64::from(k) / f64::from(sides);
+                    let _ = write!(s, "L{:.2},{:.2}", p.x + r * t.cos(), p.y + r * t.sin());
+                }
+                let _ = writeln!(s, r#"Z"/>"#);
+            }
+        }
+    }
+    let _ = writeln!(s, "</g>\n</svg>");
+    write_atomically(path, |f| f.write_all(s.as_bytes()))?;
+    Ok(SvgReport {
+        dots: n,
+        pen_up_mm: travel(&page_pts, &order),
+        pen_up_input_order_mm: travel(&page_pts, &input),
+        mm_per_unit: scale,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+
+    fn options(style: DotStyle) -> SvgOptions {
+        SvgOptions {
+            page: Page::parse("A4", 10.0).unwrap(),
+            domain: Domain { width: 1.0, height: 2.0 / 3.0 },
+            style,
+            colour: "black".into(),
+            pen_mm: 0.3,
+            metadata: vec![("seed".into(), "1 -- <x>".into())],
+        }
+    }
+
+    fn dots(n: usize) -> (Vec<DVec2>, Vec<f64>) {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
+        let p = (0..n).map(|_| DVec2::new(rng.random::<f64>(), rng.random::<f64>() * 2.0 / 3.0)).collect();
+        (p, vec![0.4; n])
+    }
+
+    #[test]
+    fn circles_page_layers_and_fit() {
+        let dir = std::env::temp_dir().join(format!("trihex-svg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("c.svg");
+        let (p, r) = dots(500);
+        let report = write_svg(&path, &p, &r, &options(DotStyle::Circle)).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert!(svg.contains(r#"width="210mm" height="297mm" viewBox="0 0 210 297""#));
+        assert!(svg.contains(r#"inkscape:label="1 stipples""#));
+        assert_eq!(svg.matches("<circle ").count(), 500);
+        assert!(
+            !svg[svg.find("<!--").unwrap() + 4..svg.find("-->").unwrap()].contains("--"),
+            "comment-safe metadata"
+        );
+        // The 1 × 2/3 domain fills the 190 mm usable width.
+        assert!((report.mm_per_unit - 190.0).abs() < 1e-9);
+        // Every coordinate inside the margins.
+        for c in svg.split("<circle cx=\"").skip(1) {
+            let x: f64 = c.split('"').next().unwrap().parse().unwrap();
+            let y: f64 = c.split("cy=\"").nth(1).unwrap().split('"').next().unwrap().parse().unwrap();
+            assert!((10.0..=200.0).contains(&x) && (10.0..=287.0).contains(&y), "{x} {y}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn plotter_paths_are_closed_polygons_in_a_shorter_order() {
+        let dir = std::env::temp_dir().join(format!("trihex-svgp-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("p.svg");
+        let (p, r) = dots(2000);
+        let report = write_svg(&path, &p, &r, &options(DotStyle::Plotter { sides: 8 })).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(svg.matches("<path d=\"M").count(), 2000);
+        assert_eq!(svg.matches("Z\"/>").count(), 2000);
+        // 8 sides: the move and 7 lines per path, never a single-point path.
+        let first = svg.split("<path d=\"").nth(1).unwrap();
+        assert_eq!(first.split('"').next().unwrap().matches('L').count(), 7);
+        assert!(report.pen_up_mm < 0.15 * report.pen_up_input_order_mm, "{report:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn bad_pages_and_dots_are_named() {
+        assert!(Page::parse("A4", 10.0).is_ok());
+        assert_eq!(Page::parse("300x200mm", 5.0).unwrap().width_mm, 300.0);
+        for bad in ["B5", "300x200", "x200mm", "300xmm"] {
+            assert!(matches!(Page::parse(bad, 0.0), Err(ExportError::BadPage(_))), "{bad}");
+        }
+        assert!(matches!(Page::parse("A4", 150.0), Err(ExportError::BadSize { what: "margin", .. })));
+        assert!(matches!(Page::parse("0x10mm", 0.0), Err(ExportError::BadSize { .. })));
+        let dir = std::env::temp_dir();
+        let e = write_svg(
+            &dir.join("never.svg"),
+            &[DVec2::new(f64::NAN, 0.0)],
+            &[1.0],
+            &options(DotStyle::Circle),
+        );
+        assert!(matches!(e, Err(ExportError::BadDot { index: 0, .. })));
+        assert!(!dir.join("never.svg").exists());
+    }
+}
