@@ -10,6 +10,7 @@
 //! - [`density`]: densities for sampling and measurement: the [`density::Density`] trait,
 //!   image densities with a user mapping and a max/sum pyramid, procedural densities.
 //! - [`export`]: SVG pages of stipples for print and pen plotters, with plotter ordering.
+//! - [`seed`]: seed mixing (SplitMix64) for reproducible derived seeds.
 //! - [`spectrum`]: Fourier analysis of point sets (periodogram, radial power, anisotropy,
 //!   scalars, peak amplitude, pair correlation, spacing statistics).
 //! - [`metrics`]: how well a point set reproduces a density (cell error, z-scores, PSNR/SSIM).
@@ -28,6 +29,7 @@ pub mod export;
 pub mod lattice;
 pub mod metrics;
 pub mod points;
+pub mod seed;
 pub mod spectrum;
 pub mod tiling;
 

@@ -63,6 +63,15 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Asserts that a run was refused the project's way: exit code 2 and one line on stderr
+/// starting `trihex: error:` (`what` labels the case in failure messages).
+pub fn assert_refused(o: &Output, what: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{what}: not one line: {err}");
+    assert!(err.starts_with("trihex: error:"), "{what}: {err}");
+}
+
 /// Reads the `x,y` columns of a CSV point file written by trihex (panics on malformed input:
 /// for tests only).
 pub fn read_xy(path: &Path) -> Vec<(f64, f64)> {

@@ -10,6 +10,7 @@
 //! x ∈ [col/M, (col+1)/M), y ∈ [(H−1−row)/M, (H−row)/M). Every returned point lies in the
 //! half-open domain, and only where ρ > 0.
 
+use crate::seed::splitmix64;
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
@@ -44,14 +45,6 @@ pub enum DensitySampleError {
         /// The offending exponent.
         gamma: f64,
     },
-}
-
-/// SplitMix64 finaliser: a bijective 64-bit mix.
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 /// The random stream number `stream` of root seed `seed`.

@@ -44,6 +44,25 @@ pub enum DensityError {
     },
 }
 
+/// Checks a row-major W×H grid of densities: at least one pixel, W·H values, each finite
+/// and ≥ 0 (the error names the first offending pixel).
+pub(crate) fn check_grid<T: Copy + Into<f64>>(
+    width: usize,
+    height: usize,
+    values: &[T],
+) -> Result<(), DensityError> {
+    if width == 0 || height == 0 {
+        return Err(DensityError::Empty { width, height });
+    }
+    if values.len() != width * height {
+        return Err(DensityError::SizeMismatch { width, height, got: values.len() });
+    }
+    match values.iter().map(|&v| v.into()).position(|v: f64| !(v.is_finite() && v >= 0.0)) {
+        Some(i) => Err(DensityError::BadValue { col: i % width, row: i / width, value: values[i].into() }),
+        None => Ok(()),
+    }
+}
+
 /// A non-negative density on a W×H pixel grid (piecewise constant per pixel).
 ///
 /// Invariants: `width, height ≥ 1`; `values.len() == width·height`; every value finite and ≥ 0;
@@ -58,15 +77,7 @@ pub struct DensityGrid {
 impl DensityGrid {
     /// Builds a grid, validating dimensions and values.
     pub fn new(width: usize, height: usize, values: Vec<f64>) -> Result<Self, DensityError> {
-        if width == 0 || height == 0 {
-            return Err(DensityError::Empty { width, height });
-        }
-        if values.len() != width * height {
-            return Err(DensityError::SizeMismatch { width, height, got: values.len() });
-        }
-        if let Some(i) = values.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(DensityError::BadValue { col: i % width, row: i / width, value: values[i] });
-        }
+        check_grid(width, height, &values)?;
         Ok(Self { width, height, values })
     }
 

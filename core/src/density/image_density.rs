@@ -106,19 +106,7 @@ impl ImageDensity {
 
     /// A density from per-pixel values (row 0 at the top), checked finite and ≥ 0.
     pub fn from_values(width: usize, height: usize, values: Vec<f32>) -> Result<ImageDensity, DensityError> {
-        if width == 0 || height == 0 {
-            return Err(DensityError::Empty { width, height });
-        }
-        if values.len() != width * height {
-            return Err(DensityError::SizeMismatch { width, height, got: values.len() });
-        }
-        if let Some(i) = values.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(DensityError::BadValue {
-                col: i % width,
-                row: i / width,
-                value: f64::from(values[i]),
-            });
-        }
+        super::grid::check_grid(width, height, &values)?;
         Ok(ImageDensity {
             domain: Domain::for_image(width, height),
             scale: width.max(height) as f64,

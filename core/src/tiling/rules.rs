@@ -66,6 +66,7 @@ use super::polyhex::{IrregularPolyhex, Polyhexes, ShapeId, ShapeSet};
 use super::ranks::{RankParams, rank_children};
 use super::{Hextiling, RegionDefect, TilingError, region_defect};
 use crate::lattice::{Cell, LatticeError, Subdivision};
+use crate::seed::splitmix64;
 
 /// Errors of the rule layer; each carries the offending value.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -318,13 +319,7 @@ pub struct RuleLibrary {
 
 /// Per-shape RNG seed: splitmix64 of seed ⊕ splitmix64(shape index + 1).
 pub fn shape_seed(seed: u64, shape: usize) -> u64 {
-    fn splitmix(mut x: u64) -> u64 {
-        x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        x ^ (x >> 31)
-    }
-    splitmix(seed ^ splitmix(shape as u64 + 1))
+    splitmix64(seed ^ splitmix64(shape as u64 + 1))
 }
 
 /// One candidate partition of a shape, reduced to what selection and rules need.

@@ -43,6 +43,7 @@ use std::fmt;
 use super::{RuleError, RuleLibrary, ShapeId, Tile};
 use crate::DVec2;
 use crate::lattice::{Cell, LatticeError, LevelFrame, Subdivision};
+use crate::seed::splitmix64;
 
 /// Half the side of the sampling square, in level-0 units: the unit square is
 /// [−0.15, 0.15]² of the root's plane (ALGORITHM.md §4; see the [module docs](self)).
@@ -131,14 +132,6 @@ pub fn unit_from_level0(p: DVec2) -> DVec2 {
 /// A point of the unit square in level-0 units (inverse of [`unit_from_level0`]).
 pub fn level0_from_unit(u: DVec2) -> DVec2 {
     u * ROOT_SIDE - DVec2::splat(ROOT_HALF_WIDTH)
-}
-
-/// splitmix64: a bijective 64-bit mixer (Steele, Lea, Flood 2014).
-fn splitmix64(mut x: u64) -> u64 {
-    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^ (x >> 31)
 }
 
 /// The root of a tile tree: one level-0 tile with reference hex [`Cell::ORIGIN`]. Invariant:

@@ -1,21 +1,13 @@
 //! `trihex sample --lut none`: tile centroids of the unit square, about N of them, seeded and
 //! reproducible, following the point-file convention. λ = 7 keeps library generation short.
 
-use trihex_tests::{read_xy, stderr, trihex};
+use trihex_tests::{assert_refused, read_xy, stderr, trihex};
 
 /// Runs `trihex sample --lut none` with λ = 7 and `extra` arguments, writing `out`.
 fn sample(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec!["sample", "--lut", "none", "--lambda", "7", "-o", out.to_str().unwrap()];
     args.extend_from_slice(extra);
     trihex(&args)
-}
-
-/// One line on stderr, exit code 2.
-fn assert_refused(o: &std::process::Output, what: &str) {
-    assert_eq!(o.status.code(), Some(2), "{what}: {}", stderr(o));
-    let err = stderr(o);
-    assert_eq!(err.trim_end().lines().count(), 1, "{what}: not one line: {err}");
-    assert!(err.starts_with("trihex: error:"), "{what}: {err}");
 }
 
 #[test]

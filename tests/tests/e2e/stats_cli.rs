@@ -1,6 +1,6 @@
 //! `trihex stats`: the counts of a tiling system, computed on every run.
 
-use trihex_tests::{stderr, stdout, trihex};
+use trihex_tests::{assert_refused, stderr, stdout, trihex};
 
 fn stats(args: &[&str]) -> serde_json::Value {
     let mut all = vec!["stats", "--json"];
@@ -53,9 +53,6 @@ fn other_systems_and_errors() {
     for bad in [&["--lambda", "8"][..], &["--polyhex", "0"], &["--polyhex", "5"], &["--lambda", "x"]] {
         let mut args = vec!["stats"];
         args.extend_from_slice(bad);
-        let o = trihex(&args);
-        assert_eq!(o.status.code(), Some(2), "{bad:?}");
-        let err = stderr(&o);
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert_refused(&trihex(&args), &format!("{bad:?}"));
     }
 }

@@ -1,21 +1,13 @@
 //! `trihex tiles`: the tile tree as CSV and the tiles of a level as SVG, on the unit square or a
 //! window of it. λ = 7 keeps library generation short.
 
-use trihex_tests::{stderr, trihex};
+use trihex_tests::{assert_refused, stderr, trihex};
 
 /// Runs `trihex tiles` with λ = 7 and `extra` arguments.
 fn tiles(extra: &[&str]) -> std::process::Output {
     let mut args = vec!["tiles", "--lambda", "7"];
     args.extend_from_slice(extra);
     trihex(&args)
-}
-
-/// One line on stderr, exit code 2.
-fn assert_refused(o: &std::process::Output, what: &str) {
-    assert_eq!(o.status.code(), Some(2), "{what}: {}", stderr(o));
-    let err = stderr(o);
-    assert_eq!(err.trim_end().lines().count(), 1, "{what}: not one line: {err}");
-    assert!(err.starts_with("trihex: error:"), "{what}: {err}");
 }
 
 /// One CSV row.
