@@ -19,6 +19,8 @@
 //! - [`tiling`]: tiles on the lattice: border shuffling (irregular hextiles), polyhex
 //!   subdivision rules and ranks, collared ids and structural indices, the shipped rule
 //!   libraries, and traversal with uniform centroid sampling.
+//! - [`sampling`]: the runtime sampler (uniform and adaptive densities, rank thresholds,
+//!   culling, offset tables).
 //! - [`baseline`]: reference samplers (white noise, jitter, dart throwing, lattices) used as
 //!   baselines and in tests.
 
@@ -29,6 +31,7 @@ pub mod export;
 pub mod lattice;
 pub mod metrics;
 pub mod points;
+pub mod sampling;
 pub mod seed;
 pub mod spectrum;
 pub mod tiling;

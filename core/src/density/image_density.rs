@@ -20,7 +20,16 @@ pub struct ImageDensity {
     /// Pixels per domain unit, M = max(W, H).
     scale: f64,
     mip: MipPyramid,
+    /// The pixels again in 8×8 blocks, rows counted **up** from the bottom (block-major, then
+    /// row-major inside a block; the grid padded with zeros to whole blocks): the point
+    /// lookups of a sampler touch 2D neighbourhoods, which then share cache lines.
+    blocks: Vec<f32>,
+    /// Blocks per block row.
+    blocks_wide: usize,
 }
+
+/// Side of the lookup blocks of [`ImageDensity`], pixels.
+const BLOCK: usize = 8;
 
 /// Decodes an image file into luminance Y ∈ [0, 1] per pixel (row 0 at the top), alpha
 /// composited over white. Any format and depth the `image` crate reads; decoder limits
@@ -107,10 +116,20 @@ impl ImageDensity {
     /// A density from per-pixel values (row 0 at the top), checked finite and ≥ 0.
     pub fn from_values(width: usize, height: usize, values: Vec<f32>) -> Result<ImageDensity, DensityError> {
         super::grid::check_grid(width, height, &values)?;
+        let blocks_wide = width.div_ceil(BLOCK);
+        let mut blocks = vec![0f32; blocks_wide * height.div_ceil(BLOCK) * BLOCK * BLOCK];
+        for (row, line) in values.chunks_exact(width).enumerate() {
+            let up = height - 1 - row;
+            for (col, &v) in line.iter().enumerate() {
+                blocks[block_index(blocks_wide, col, up)] = v;
+            }
+        }
         Ok(ImageDensity {
             domain: Domain::for_image(width, height),
             scale: width.max(height) as f64,
             mip: MipPyramid::new(width, height, values),
+            blocks,
+            blocks_wide,
         })
     }
 
@@ -171,13 +190,14 @@ impl Density for ImageDensity {
         self.domain
     }
 
+    #[inline]
     fn value(&self, p: DVec2) -> f64 {
         if !self.domain.contains(p) {
             return 0.0;
         }
         let col = ((p.x * self.scale) as usize).min(self.width() - 1);
         let up = ((p.y * self.scale) as usize).min(self.height() - 1);
-        f64::from(self.mip.pixel(col, self.height() - 1 - up))
+        f64::from(self.blocks[block_index(self.blocks_wide, col, up)])
     }
 
     fn max_over(&self, r: &Rect) -> f64 {
@@ -191,6 +211,12 @@ impl Density for ImageDensity {
     fn integral(&self) -> f64 {
         self.mip.global_sum() / (self.scale * self.scale)
     }
+}
+
+/// Index of pixel (col, up) in the blocked layout.
+#[inline]
+fn block_index(blocks_wide: usize, col: usize, up: usize) -> usize {
+    ((up / BLOCK) * blocks_wide + col / BLOCK) * (BLOCK * BLOCK) + (up % BLOCK) * BLOCK + col % BLOCK
 }
 
 #[cfg(test)]

@@ -205,6 +205,11 @@ impl Rect {
         self.max
     }
 
+    /// Whether `p` lies in the closed rectangle.
+    pub fn contains(&self, p: DVec2) -> bool {
+        p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
+    }
+
     /// Whether the closed disc of centre `c` and radius `radius` meets the rectangle.
     pub fn meets_disc(&self, c: DVec2, radius: f64) -> bool {
         let d = (self.min - c).max(c - self.max).max(DVec2::ZERO);

@@ -1,0 +1,15 @@
+//! Runtime sampling of densities by the tile hierarchy (ALGORITHM.md §7).
+//!
+//! - [`sampler`]: [`Sampler`], the depth-first descent with rank thresholds, culling by
+//!   region and by density bound, parallel over subtrees with a thread-independent output.
+//! - [`offsets`]: the [`OffsetTable`] interface the sampler reads per-child offsets from, and
+//!   its table without optimization, [`CentroidOffsets`] (baked LUTs implement it too).
+
+pub mod offsets;
+pub mod sampler;
+
+pub use offsets::{CentroidOffsets, OffsetTable, ParentKey};
+pub use sampler::{
+    Amount, MAX_COUNT, Request, Sample, SampleBuffers, SampleError, SampleStats, SampleSummary, Sampler,
+    Sampling, TASKS, Threshold,
+};

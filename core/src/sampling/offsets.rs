@@ -1,0 +1,89 @@
+//! Offset tables: where each emitted child sits relative to its centroid, per parent key,
+//! rank-range column and rank (ALGORITHM.md §5–7).
+//!
+//! A sample is child `rank` of a parent tile whose expected sample count ρ (the "column",
+//! 1 ≤ ρ ≤ λ) decided how many of its children are emitted. Its position is the child's
+//! centroid plus `offset(parent, column, rank)`, in lattice units of the child's level. The
+//! sampler interpolates between columns ⌊ρ⌋ and ⌈ρ⌉ (a rank that exists only in ⌈ρ⌉ takes
+//! that column's offset), so positions move continuously with density.
+//!
+//! Invariant every table keeps: **column 1, rank 0 is the parent's own position in column λ
+//! of its parent** (R_λ at level k equals R_1 at level k + 1), so a level transition moves no
+//! point. Baked LUTs (issue 5) store optimized offsets with that property; the first table,
+//! [`CentroidOffsets`], keeps every child at its centroid except that one anchor.
+
+use super::super::tiling::{RuleLibrary, ShapeBounds, ShapeId};
+use crate::DVec2;
+
+/// What a table may key its offsets on: the parent tile's shape (finer keys come with the
+/// structural indices of the LUTs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ParentKey {
+    /// Shape of the parent tile.
+    pub shape: ShapeId,
+}
+
+/// A table of per-child offsets (see the [module docs](self)).
+pub trait OffsetTable: Send + Sync {
+    /// Offset of child `rank` (< `column`) of a parent with key `parent`, in rank-range
+    /// column `column` ∈ 1..=λ, in lattice units of the child's level (Cartesian, the frame
+    /// of [`crate::lattice::Cell::center`]), relative to the child's centroid.
+    fn offset(&self, parent: ParentKey, column: u32, rank: u32) -> DVec2;
+
+    /// An upper bound of |offset| over every key, column and rank, child-level lattice units
+    /// (the sampler widens its culling by it).
+    fn max_offset(&self) -> f64;
+
+    /// A short name for reports and file metadata.
+    fn name(&self) -> &str;
+}
+
+/// The table without optimized offsets: every child at its own centroid, except that the
+/// rank-0 child in column 1 sits at its parent's centroid (the level-transition anchor of the
+/// [module docs](self)). Between columns 1 and 2 that child therefore glides from its
+/// parent's centroid to its own.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CentroidOffsets {
+    /// Per parent shape: parent centroid − rank-0 child centroid, child-level lattice units.
+    anchor: Vec<DVec2>,
+}
+
+impl CentroidOffsets {
+    /// The table of `library`.
+    pub fn new(library: &RuleLibrary) -> CentroidOffsets {
+        let bounds = ShapeBounds::new(library);
+        let alpha = library.subdivision().alpha().center();
+        let anchor = library
+            .rules()
+            .iter()
+            .map(|rule| {
+                let first = rule.children()[0];
+                // In child-level units the parent's centroid is α·(parent centroid offset).
+                let parent = complex_mul(bounds.centroid_offset(rule.shape()), alpha);
+                parent - (first.reference.center() + bounds.centroid_offset(first.shape))
+            })
+            .collect();
+        CentroidOffsets { anchor }
+    }
+}
+
+impl OffsetTable for CentroidOffsets {
+    #[inline]
+    fn offset(&self, parent: ParentKey, column: u32, rank: u32) -> DVec2 {
+        if column == 1 && rank == 0 { self.anchor[parent.shape.index()] } else { DVec2::ZERO }
+    }
+
+    fn max_offset(&self) -> f64 {
+        self.anchor.iter().map(|a| a.length()).fold(0.0, f64::max)
+    }
+
+    fn name(&self) -> &str {
+        "none"
+    }
+}
+
+/// Complex product of two plane vectors read as complex numbers.
+#[inline]
+pub(crate) fn complex_mul(a: DVec2, b: DVec2) -> DVec2 {
+    DVec2::new(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x)
+}

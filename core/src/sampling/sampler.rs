@@ -1,0 +1,658 @@
+//! The runtime sampler: depth-first descent of one root's tile tree with rank thresholds
+//! (ALGORITHM.md §7), for any [`Density`] and any [`OffsetTable`].
+//!
+//! # The rule
+//!
+//! All quantities are in unit-square coordinates (the point-file convention, y up; a density's
+//! domain lies inside the unit square). The density f is scaled by s so that s·∫f over the
+//! region is the requested count ([`Amount`]); for a tile T of level k and area a_k, f is
+//! evaluated at the centroids c_j of its λ children, giving ρ_j = s·f(c_j)·a_k (the expected
+//! count in T if f were f(c_j) throughout) and ρ_T = mean_j ρ_j.
+//!
+//! - **Descend** when s·a_k·max f ≥ λ, the maximum an upper bound over T's bounds disc
+//!   from the density's max-mip (conservative: a tile whose children all fall short of λ
+//!   may still descend, and its children then emit with ρ < 1 dithered by their rank, which
+//!   gives nearly the same points); and level k + 2 is supported. T's children are visited
+//!   in rank order.
+//! - Otherwise **emit** children of T, with u = rank(T)/λ dithering the fractional part across
+//!   siblings ([`Threshold`]):
+//!   - [`Threshold::ParentMean`] (the authors'): the first ⌈ρ_T − u⌉ children of positive
+//!     density, in rank order (children where f = 0 are skipped, not counted);
+//!   - [`Threshold::ChildPoint`]: every child j with j + u < ρ_j (each child compares its own
+//!     density with its rank, like an ordered-dither threshold map).
+//!
+//!   An emitted child sits at c_j + offset(T's key, column, j) ([`OffsetTable`]), the offset
+//!   interpolated between columns ⌊ρ⌋ and ⌈ρ⌉ (ρ = ρ_T or ρ_j, clamped to 1..=λ; a rank that
+//!   only column ⌈ρ⌉ holds takes that column's offset); it is kept if it lies in the region
+//!   and f > 0 there.
+//! - **Skip** a child tile whose bounds disc (all its descendants, plus the table's largest
+//!   offset) misses the region, or whose density bound s·max f·a over that disc's box is ≤ its
+//!   u (no child of it can pass its threshold then, and it cannot descend).
+//!
+//! # Determinism and threads
+//!
+//! A sequential pre-pass expands the tree breadth-wise (in rank order) into at least
+//! [`TASKS`] subtrees, a number that does not depend on the thread count; rayon walks the
+//! subtrees and their samples are concatenated in task order. The output is therefore the
+//! depth-first order of the whole tree, identical for every thread count.
+//!
+//! # Cost
+//!
+//! O(output + tiles entered); one explicit stack per task (O(λ·depth)); no allocation per
+//! sample beyond the output vectors.
+
+use rayon::prelude::*;
+
+use super::offsets::{OffsetTable, ParentKey, complex_mul};
+use crate::DVec2;
+use crate::density::Density;
+use crate::density::Rect as DensityRect;
+use crate::lattice::{LatticeError, LevelFrame};
+use crate::tiling::{
+    Root, RuleLibrary, ShapeBounds, ShapeId, Tile, TraverseError,
+    traverse::{ROOT_SIDE, Rect, unit_from_level0},
+};
+
+/// Number of subtrees the pre-pass aims for before the parallel walk (a constant, so the
+/// split, and with it the output order, is the same whatever the thread count).
+pub const TASKS: usize = 256;
+
+/// Largest requested count: about 2·10⁹ points (48 GiB of samples; the CLI refuses far less).
+pub const MAX_COUNT: usize = 1 << 31;
+
+/// How many samples are wanted.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Amount {
+    /// About this many samples in the region: s = N / ∫_region f.
+    Count(usize),
+    /// An explicit scale: s·f samples per unit area of the unit square (f as the density
+    /// returns it). Lets a viewport show exactly the samples of a larger sampling.
+    Scale(f64),
+}
+
+/// The emission rule of a tile that does not descend (see the [module docs](self)).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Threshold {
+    /// The authors' rule: ρ_T from the mean over the children, first ⌈ρ_T − u⌉ children.
+    ParentMean,
+    /// Each child against its own density: j + u < ρ_j.
+    #[default]
+    ChildPoint,
+}
+
+/// One sampling request.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Request {
+    /// The count or scale.
+    pub amount: Amount,
+    /// The region sampled, in unit-square coordinates (None: the density's whole domain).
+    /// With [`Amount::Count`] the count is for this region.
+    pub region: Option<Rect>,
+    /// The emission rule.
+    pub threshold: Threshold,
+    /// The seed choosing the root's shape ([`Root::from_seed`]).
+    pub seed: u64,
+}
+
+impl Request {
+    /// About `count` samples of the whole domain, default rule, seed 1.
+    pub fn count(count: usize) -> Request {
+        Request { amount: Amount::Count(count), region: None, threshold: Threshold::default(), seed: 1 }
+    }
+}
+
+/// One sample. 24 bytes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Position in unit-square coordinates (y up).
+    pub position: DVec2,
+    /// Half the local mean spacing, 1/(2·√(s·f)) at the sample, in unit-square units: the
+    /// radius of touching discs at this density.
+    pub radius: f32,
+    /// Level of the tile it is the sample of.
+    pub level: u8,
+    /// Its rank in its parent.
+    pub rank: u8,
+}
+
+/// Counters of one sampling (summed over tasks, so independent of the thread count).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SampleStats {
+    /// Tiles whose children were evaluated.
+    pub tiles: u64,
+    /// Tiles that emitted (did not descend).
+    pub emitting: u64,
+    /// Child tiles skipped because their bounds miss the region.
+    pub culled_region: u64,
+    /// Child tiles skipped because their density bound cannot pass their threshold.
+    pub culled_density: u64,
+    /// Tiles that would have descended but sat at the deepest supported level.
+    pub saturated: u64,
+    /// Subtrees walked in parallel.
+    pub tasks: u64,
+}
+
+impl SampleStats {
+    fn add(&mut self, o: &SampleStats) {
+        self.tiles += o.tiles;
+        self.emitting += o.emitting;
+        self.culled_region += o.culled_region;
+        self.culled_density += o.culled_density;
+        self.saturated += o.saturated;
+    }
+}
+
+/// The result of [`Sampler::sample`]: the samples and their summary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sampling {
+    /// The samples, in depth-first order.
+    pub samples: Vec<Sample>,
+    /// Scale, expected count, bound, counters.
+    pub summary: SampleSummary,
+}
+
+/// Reusable memory of [`Sampler::sample_into`]: the samples of the last call, and one buffer
+/// per subtree.
+#[derive(Clone, Debug, Default)]
+pub struct SampleBuffers {
+    /// The samples of the last call, in depth-first order.
+    pub samples: Vec<Sample>,
+    parts: Vec<Vec<Sample>>,
+}
+
+/// What a sampling used and counted.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleSummary {
+    /// The scale s used: s·f samples per unit area (f as the density returns it).
+    pub scale: f64,
+    /// s·∫_region f: the expected count.
+    pub expected: f64,
+    /// An upper bound of f over the region (0: nothing to sample).
+    pub max_density: f64,
+    /// The counters.
+    pub stats: SampleStats,
+}
+
+/// Errors of [`Sampler::sample`]; each names the offending value.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SampleError {
+    /// A count of 0.
+    #[error("a sample count of 0 was requested; at least 1 point is needed")]
+    ZeroCount,
+    /// A count beyond [`MAX_COUNT`].
+    #[error("{count} samples requested; at most {MAX_COUNT} are supported ({} GiB of samples)", (MAX_COUNT * 24) >> 30)]
+    CountTooLarge {
+        /// The count.
+        count: usize,
+    },
+    /// A scale that is not finite and positive.
+    #[error("scale {scale} is not a finite positive number of samples per unit area")]
+    BadScale {
+        /// The scale.
+        scale: f64,
+    },
+    /// A density whose bound or integral is not finite (NaN or infinite values).
+    #[error("the density is not finite over the region (maximum {max}, integral {integral})")]
+    NotFinite {
+        /// Its bound over the region.
+        max: f64,
+        /// Its integral over the region.
+        integral: f64,
+    },
+    /// The region does not meet the density's domain.
+    #[error("the region [{x0}, {x1}] × [{y0}, {y1}] does not meet the density's domain")]
+    OutsideDomain {
+        /// Lower x.
+        x0: f64,
+        /// Lower y.
+        y0: f64,
+        /// Upper x.
+        x1: f64,
+        /// Upper y.
+        y1: f64,
+    },
+    /// An error of the tiling layer.
+    #[error(transparent)]
+    Traverse(#[from] TraverseError),
+}
+
+impl From<LatticeError> for SampleError {
+    fn from(e: LatticeError) -> Self {
+        SampleError::Traverse(e.into())
+    }
+}
+
+/// Per-level constants, unit-square units.
+#[derive(Clone, Copy, Debug)]
+struct LevelConsts {
+    frame: LevelFrame,
+    /// α^{-k}/ROOT_SIDE: level-k lattice vector → unit-square vector (complex product).
+    to_unit: DVec2,
+    /// Area of one level-k tile.
+    area: f64,
+    /// Length of one level-k lattice unit.
+    unit: f64,
+}
+
+/// One tile to enter.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    tile: Tile,
+    rank: u32,
+    /// Upper bound of the normalized density over the tile's bounds disc.
+    bound: f64,
+}
+
+/// The sampler of one rule library: precomputed child geometry and level constants, shared
+/// by every request (cheap to keep; milliseconds to build).
+#[derive(Debug)]
+pub struct Sampler<'a> {
+    library: &'a RuleLibrary,
+    lambda: usize,
+    max_level: u32,
+    /// Per shape × rank: child centroid relative to α·(parent reference), child-level units.
+    child_centroid: Vec<DVec2>,
+    /// Per shape: bounds radius around the centroid, own-level units.
+    radius: Vec<f64>,
+    /// Per shape: centroid relative to the reference hex, own-level units.
+    centroid: Vec<DVec2>,
+    levels: Vec<LevelConsts>,
+}
+
+/// Read-only state of one request, shared by the tasks.
+struct Ctx<'r, D: ?Sized, O: ?Sized> {
+    density: &'r D,
+    offsets: &'r O,
+    region: Rect,
+    threshold: Threshold,
+    /// Normalized scale per density unit: ρ = f·norm[0]·norm[1]·s·area (norm: powers of two
+    /// that bring the density's maximum to [1, 2), so subnormal densities stay exact).
+    norm: [f64; 2],
+    scale: f64,
+    /// Region margin for offsets: the table's largest offset, child-level units.
+    max_offset: f64,
+}
+
+impl<'a> Sampler<'a> {
+    /// The sampler of `library`.
+    pub fn new(library: &'a RuleLibrary) -> Result<Sampler<'a>, SampleError> {
+        let bounds = ShapeBounds::new(library);
+        let sub = library.subdivision();
+        let lambda = sub.lambda() as usize;
+        let shapes = library.shapes();
+        let m = shapes.polyhexes().cell_count() as f64;
+        let mut child_centroid = Vec::with_capacity(shapes.len() * lambda);
+        for rule in library.rules() {
+            for c in rule.children() {
+                child_centroid.push(c.reference.center() + bounds.centroid_offset(c.shape));
+            }
+        }
+        let ids: Vec<ShapeId> = library.rules().iter().map(|r| r.shape()).collect();
+        let radius = ids.iter().map(|&s| bounds.radius(s)).collect();
+        let centroid = ids.iter().map(|&s| bounds.centroid_offset(s)).collect();
+        let max_level = sub.max_level();
+        let levels = (0..=max_level)
+            .map(|k| {
+                let frame = sub.level_frame(k)?;
+                Ok(LevelConsts {
+                    frame,
+                    to_unit: frame.inverse() / ROOT_SIDE,
+                    area: m * 3f64.sqrt()
+                        / 2.0
+                        / f64::from(sub.lambda()).powi(k as i32)
+                        / (ROOT_SIDE * ROOT_SIDE),
+                    unit: frame.scale() / ROOT_SIDE,
+                })
+            })
+            .collect::<Result<Vec<_>, LatticeError>>()?;
+        Ok(Sampler { library, lambda, max_level, child_centroid, radius, centroid, levels })
+    }
+
+    /// The library.
+    pub fn library(&self) -> &'a RuleLibrary {
+        self.library
+    }
+
+    /// Samples `density` as `request` asks, offsets from `offsets`, into fresh buffers. A
+    /// density that is zero over the region gives an empty sampling (not an error).
+    pub fn sample<D, O>(&self, density: &D, offsets: &O, request: &Request) -> Result<Sampling, SampleError>
+    where
+        D: Density + ?Sized,
+        O: OffsetTable + ?Sized,
+    {
+        let mut buffers = SampleBuffers::default();
+        let summary = self.sample_into(density, offsets, request, &mut buffers)?;
+        Ok(Sampling { samples: buffers.samples, summary })
+    }
+
+    /// [`Sampler::sample`] into reused buffers: `buffers.samples` is replaced by the samples;
+    /// the memory of earlier calls is reused (no page faults or reallocation in steady state,
+    /// which is what interactive resampling and benchmarks want).
+    pub fn sample_into<D, O>(
+        &self,
+        density: &D,
+        offsets: &O,
+        request: &Request,
+        buffers: &mut SampleBuffers,
+    ) -> Result<SampleSummary, SampleError>
+    where
+        D: Density + ?Sized,
+        O: OffsetTable + ?Sized,
+    {
+        buffers.samples.clear();
+        let domain = density.domain();
+        let domain_rect = Rect::new(DVec2::ZERO, DVec2::new(domain.width, domain.height).min(DVec2::ONE))?;
+        let wanted = request.region.unwrap_or(domain_rect);
+        let (lo, hi) = (wanted.min().max(domain_rect.min()), wanted.max().min(domain_rect.max()));
+        let region = Rect::new(lo, hi).map_err(|_| SampleError::OutsideDomain {
+            x0: wanted.min().x,
+            y0: wanted.min().y,
+            x1: wanted.max().x,
+            y1: wanted.max().y,
+        })?;
+        let drect = DensityRect::new(region.min(), region.max());
+        let max = density.max_over(&drect);
+        let area = (hi - lo).x * (hi - lo).y;
+        let integral = density.mean_over(&drect) * area;
+        if !max.is_finite() || !integral.is_finite() {
+            return Err(SampleError::NotFinite { max, integral });
+        }
+        let empty =
+            SampleSummary { scale: 0.0, expected: 0.0, max_density: max, stats: SampleStats::default() };
+        if let Amount::Count(n) = request.amount {
+            if n == 0 {
+                return Err(SampleError::ZeroCount);
+            }
+            if n > MAX_COUNT {
+                return Err(SampleError::CountTooLarge { count: n });
+            }
+        }
+        if let Amount::Scale(s) = request.amount {
+            check_scale(s)?;
+        }
+        if max <= 0.0 || integral <= 0.0 {
+            return Ok(empty);
+        }
+        // Powers of two bringing max to [1, 2): exact, and each representable.
+        let e = -(max.log2().floor() as i32);
+        let norm = [2f64.powi(e / 2), 2f64.powi(e - e / 2)];
+        let normalized_integral = integral * norm[0] * norm[1];
+        let scale = match request.amount {
+            Amount::Count(n) => n as f64 / normalized_integral,
+            Amount::Scale(s) => s / (norm[0] * norm[1]),
+        };
+        check_scale(scale)?;
+        let ctx = Ctx {
+            density,
+            offsets,
+            region,
+            threshold: request.threshold,
+            norm,
+            scale,
+            max_offset: offsets.max_offset(),
+        };
+        let root = Root::from_seed(self.library, request.seed).tile();
+        let mut tasks = Vec::new();
+        let mut stats = SampleStats::default();
+        if let Some(entry) = self.keep(&ctx, root, 0, &mut stats) {
+            tasks.push(entry);
+        }
+        self.split(&ctx, &mut tasks, &mut stats)?;
+        stats.tasks = tasks.len() as u64;
+        if buffers.parts.len() < tasks.len() {
+            buffers.parts.resize_with(tasks.len(), Vec::new);
+        }
+        let parts = &mut buffers.parts[..tasks.len()];
+        let results: Vec<Result<SampleStats, SampleError>> = tasks
+            .par_iter()
+            .zip(parts.par_iter_mut())
+            .map(|(&e, out)| {
+                out.clear();
+                let mut stats = SampleStats::default();
+                self.walk(&ctx, e, out, &mut stats)?;
+                Ok(stats)
+            })
+            .collect();
+        for r in results {
+            stats.add(&r?);
+        }
+        let total = parts.iter().map(Vec::len).sum();
+        buffers.samples.reserve(total);
+        for p in parts.iter() {
+            buffers.samples.extend_from_slice(p);
+        }
+        Ok(SampleSummary {
+            scale: scale * norm[0] * norm[1],
+            expected: scale * normalized_integral,
+            max_density: max,
+            stats,
+        })
+    }
+
+    /// Expands `tasks` in place, breadth-wise and in order, until there are at least
+    /// [`TASKS`] or nothing descends. Only the culling counters of the expansion are kept
+    /// (the tiles themselves are walked again by the tasks).
+    fn split<D, O>(
+        &self,
+        ctx: &Ctx<'_, D, O>,
+        tasks: &mut Vec<Entry>,
+        stats: &mut SampleStats,
+    ) -> Result<(), SampleError>
+    where
+        D: Density + ?Sized,
+        O: OffsetTable + ?Sized,
+    {
+        let mut scratch = SampleStats::default();
+        while tasks.len() < TASKS {
+            let mut next = Vec::with_capacity(tasks.len() * self.lambda);
+            let mut expanded = false;
+            for &e in tasks.iter() {
+                let start = next.len();
+                if self.descends(ctx, &e, &mut scratch) {
+                    expanded = true;
+                    self.push_children(ctx, &e, &mut next, stats)?;
+                    stats.tiles += 1;
+                    debug_assert!(next.len() >= start);
+                } else {
+                    next.push(e);
+                }
+            }
+            *tasks = next;
+            if !expanded {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// Walks the subtree of `start`, appending its samples in depth-first order.
+    fn walk<D, O>(
+        &self,
+        ctx: &Ctx<'_, D, O>,
+        start: Entry,
+        out: &mut Vec<Sample>,
+        stats: &mut SampleStats,
+    ) -> Result<(), SampleError>
+    where
+        D: Density + ?Sized,
+        O: OffsetTable + ?Sized,
+    {
+        let mut stack = vec![start];
+        let mut values = vec![0.0; self.lambda];
+        while let Some(e) = stack.pop() {
+            stats.tiles += 1;
+            if self.descends(ctx, &e, stats) {
+                let from = stack.len();
+                self.push_children(ctx, &e, &mut stack, stats)?;
+                stack[from..].reverse();
+            } else {
+                stats.emitting += 1;
+                self.emit(ctx, &e, &mut values, out);
+            }
+        }
+        Ok(())
+    }
+
+    /// Unit-square position of `e`'s reference hex.
+    #[inline]
+    fn reference_unit(&self, tile: &Tile) -> DVec2 {
+        unit_from_level0(self.levels[tile.level as usize].frame.level0_from_cell(tile.reference))
+    }
+
+    /// Whether `e` descends: its density bound reaches λ samples and level k + 2 exists
+    /// (a tile that would descend at the deepest level emits instead, counted as saturated).
+    #[inline]
+    fn descends<D, O>(&self, ctx: &Ctx<'_, D, O>, e: &Entry, stats: &mut SampleStats) -> bool
+    where
+        D: Density + ?Sized,
+        O: OffsetTable + ?Sized,
+    {
+        let k = e.tile.level as usize;
+        let wants = e.bound * ctx.scale * self.levels[k].area >= self.lambda as f64;
+        if wants && k + 2 > self.max_level as usize {
+            stats.saturated += 1;
+            return false;
+        }
+        wants
+    }
+
+    /// Pushes the kept children of `e` in rank order.
+    fn push_children<D, O>(
+        &self,
+        ctx: &Ctx<'_, D, O>,
+        e: &Entry,
+        out: &mut Vec<Entry>,
+        stats: &mut SampleStats,
+    ) -> Result<(), SampleError>
+    where
+        D: Density + ?Sized,
+        O: OffsetTable + ?Sized,
+    {
+        let children = self.library.children(&e.tile).map_err(TraverseError::from)?;
+        for (rank, child) in children.enumerate() {
+            if let Some(entry) = self.keep(ctx, child, rank as u32, stats) {
+                out.push(entry);
+            }
+        }
+        Ok(())
+    }
+
+    /// The entry of `tile` (rank `rank`) if it can produce a sample: its bounds meet the
+    /// region and its density bound passes its threshold (see the [module docs](self)).
+    #[inline]
+    fn keep<D, O>(&self, ctx: &Ctx<'_, D, O>, tile: Tile, rank: u32, stats: &mut SampleStats) -> Option<Entry>
+    where
+        D: Density + ?Sized,
+        O: OffsetTable + ?Sized,
+    {
+        let k = tile.level as usize;
+        let lv = &self.levels[k];
+        let s = tile.shape.index();
+        let centre = self.reference_unit(&tile) + complex_mul(self.centroid[s], lv.to_unit);
+        let fine = self.levels.get(k + 1).map_or(0.0, |l| l.unit);
+        let radius = self.radius[s] * lv.unit + ctx.max_offset * fine;
+        if !ctx.region.meets_disc(centre, radius) {
+            stats.culled_region += 1;
+            return None;
+        }
+        let bound = ctx.density.max_over(&DensityRect::around(centre, radius)) * ctx.norm[0] * ctx.norm[1];
+        let u = f64::from(rank) / self.lambda as f64;
+        if bound * ctx.scale * lv.area <= u {
+            stats.culled_density += 1;
+            return None;
+        }
+        Some(Entry { tile, rank, bound })
+    }
+
+    /// Emits the children of `e` that pass the threshold (`values`: scratch of λ).
+    fn emit<D, O>(&self, ctx: &Ctx<'_, D, O>, e: &Entry, values: &mut [f64], out: &mut Vec<Sample>)
+    where
+        D: Density + ?Sized,
+        O: OffsetTable + ?Sized,
+    {
+        let k = e.tile.level as usize;
+        let per_unit = ctx.scale * self.levels[k].area;
+        let lambda = self.lambda as f64;
+        let u = f64::from(e.rank) / lambda;
+        let base = self.reference_unit(&e.tile);
+        let to_unit = self.levels[k + 1].to_unit;
+        let s = e.tile.shape.index() * self.lambda;
+        let key = ParentKey { shape: e.tile.shape };
+        let norm = ctx.norm[0] * ctx.norm[1];
+        let centroid = |j: usize| base + complex_mul(self.child_centroid[s + j], to_unit);
+        // Child j at column ρ, f = f(c_j) (normalized).
+        let mut emit_one = |j: usize, rho: f64, f: f64| {
+            let column = rho.clamp(1.0, lambda);
+            // Positive: truncation is the floor.
+            let lo = column as u32;
+            let frac = column - f64::from(lo);
+            let rank = j as u32;
+            let offset = if rank < lo && frac > 0.0 {
+                let a = ctx.offsets.offset(key, lo, rank);
+                let b = ctx.offsets.offset(key, lo + 1, rank);
+                a + (b - a) * frac
+            } else {
+                let hi = if frac > 0.0 { lo + 1 } else { lo };
+                ctx.offsets.offset(key, hi.max(rank + 1), rank)
+            };
+            let (p, f) = if offset == DVec2::ZERO {
+                (centroid(j), f)
+            } else {
+                let p = base + complex_mul(self.child_centroid[s + j] + offset, to_unit);
+                (p, ctx.density.value(p) * norm)
+            };
+            if f > 0.0 && ctx.region.contains(p) {
+                out.push(Sample {
+                    position: p,
+                    radius: (0.5 / (f * ctx.scale).sqrt()) as f32,
+                    level: (k + 1) as u8,
+                    rank: j as u8,
+                });
+            }
+        };
+        match ctx.threshold {
+            Threshold::ParentMean => {
+                let mut sum = 0.0;
+                for (j, v) in values.iter_mut().enumerate() {
+                    *v = ctx.density.value(centroid(j)) * norm;
+                    sum += *v;
+                }
+                let rho = sum / lambda * per_unit;
+                let mut kept = 0.0;
+                for (j, &f) in values.iter().enumerate() {
+                    if f <= 0.0 {
+                        continue;
+                    }
+                    if kept + u >= rho {
+                        break;
+                    }
+                    emit_one(j, rho, f);
+                    kept += 1.0;
+                }
+            }
+            Threshold::ChildPoint => {
+                // No child with j + u ≥ the tile's bound can pass.
+                let reach = e.bound * per_unit;
+                for j in 0..self.lambda {
+                    if j as f64 + u >= reach {
+                        break;
+                    }
+                    let f = ctx.density.value(centroid(j)) * norm;
+                    let rho = f * per_unit;
+                    if (j as f64) + u < rho {
+                        emit_one(j, rho, f);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A scale must be finite and positive.
+fn check_scale(scale: f64) -> Result<(), SampleError> {
+    if scale.is_finite() && scale > 0.0 { Ok(()) } else { Err(SampleError::BadScale { scale }) }
+}
+
+#[cfg(test)]
+#[path = "sampler_tests.rs"]
+mod tests;
