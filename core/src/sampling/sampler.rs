@@ -14,12 +14,19 @@
 //!   may still descend, and its children then emit with ρ < 1 dithered by their rank, which
 //!   gives nearly the same points); and level k + 2 is supported. T's children are visited
 //!   in rank order.
-//! - Otherwise **emit** children of T, with u = rank(T)/λ dithering the fractional part across
-//!   siblings ([`Threshold`]):
+//! - Otherwise **emit** children of T, with u = (rank(T) + ½)/λ dithering the fractional part
+//!   across siblings ([`Threshold`]; the authors use rank(T)/λ, whose u = 0 makes a tile just
+//!   past a level transition emit two children instead of one, a 1/λ jump in the count):
 //!   - [`Threshold::ParentMean`] (the authors'): the first ⌈ρ_T − u⌉ children of positive
 //!     density, in rank order (children where f = 0 are skipped, not counted);
 //!   - [`Threshold::ChildPoint`]: every child j with j + u < ρ_j (each child compares its own
-//!     density with its rank, like an ordered-dither threshold map).
+//!     density with its rank, like an ordered-dither threshold map);
+//!   - [`Threshold::ParentArea`]: as the authors', ρ_T from the density's area mean over a
+//!     square of T's area (sum pyramid) instead of point samples.
+//!
+//!   Measured (density error ratio, METRICS.md §4, 10⁵ points, mean of 3 roots): camera
+//!   0.291 / 0.312 / 0.386, coffee 0.268 / 0.290 / 0.396 for the three rules: the authors'
+//!   rule is the default.
 //!
 //!   An emitted child sits at c_j + offset(T's key, column, j) ([`OffsetTable`]), the offset
 //!   interpolated between columns ⌊ρ⌋ and ⌈ρ⌉ (ρ = ρ_T or ρ_j, clamped to 1..=λ; a rank that
@@ -57,6 +64,13 @@ use crate::tiling::{
 /// split, and with it the output order, is the same whatever the thread count).
 pub const TASKS: usize = 256;
 
+/// Relative count error above which [`Amount::Count`] recalibrates the scale and walks again.
+pub const COUNT_TOLERANCE: f64 = 0.004;
+
+/// Most extra walks [`Amount::Count`] makes to bring the count within [`COUNT_TOLERANCE`]
+/// (each rescales s by N/count; the count is a step function of s, so it may stop short).
+pub const MAX_CALIBRATIONS: u32 = 3;
+
 /// Largest requested count: about 2·10⁹ points (48 GiB of samples; the CLI refuses far less).
 pub const MAX_COUNT: usize = 1 << 31;
 
@@ -74,10 +88,13 @@ pub enum Amount {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Threshold {
     /// The authors' rule: ρ_T from the mean over the children, first ⌈ρ_T − u⌉ children.
+    #[default]
     ParentMean,
     /// Each child against its own density: j + u < ρ_j.
-    #[default]
     ChildPoint,
+    /// As [`Threshold::ParentMean`], with ρ_T = s·a_k·(mean of f over the square of area a_k
+    /// centred on T's centroid, from the density's sum pyramid) instead of point samples.
+    ParentArea,
 }
 
 /// One sampling request.
@@ -115,7 +132,8 @@ pub struct Sample {
     pub rank: u8,
 }
 
-/// Counters of one sampling (summed over tasks, so independent of the thread count).
+/// Counters of the last walk of a sampling (summed over tasks, so independent of the thread
+/// count).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SampleStats {
     /// Tiles whose children were evaluated.
@@ -128,8 +146,10 @@ pub struct SampleStats {
     pub culled_density: u64,
     /// Tiles that would have descended but sat at the deepest supported level.
     pub saturated: u64,
-    /// Subtrees walked in parallel.
+    /// Subtrees walked in parallel (last walk).
     pub tasks: u64,
+    /// Walks made (1, or more when [`Amount::Count`] recalibrated the scale).
+    pub passes: u32,
 }
 
 impl SampleStats {
@@ -219,6 +239,14 @@ pub enum SampleError {
 impl From<LatticeError> for SampleError {
     fn from(e: LatticeError) -> Self {
         SampleError::Traverse(e.into())
+    }
+}
+
+impl<D: ?Sized, O: ?Sized> Ctx<'_, D, O> {
+    /// f·norm, multiplied one power of two at a time (their product may overflow).
+    #[inline]
+    fn normalize(&self, f: f64) -> f64 {
+        f * self.norm[0] * self.norm[1]
     }
 }
 
@@ -353,8 +381,9 @@ impl<'a> Sampler<'a> {
         let drect = DensityRect::new(region.min(), region.max());
         let max = density.max_over(&drect);
         let area = (hi - lo).x * (hi - lo).y;
-        let integral = density.mean_over(&drect) * area;
-        if !max.is_finite() || !integral.is_finite() {
+        let mean = density.mean_over(&drect);
+        let integral = mean * area;
+        if !max.is_finite() || !mean.is_finite() {
             return Err(SampleError::NotFinite { max, integral });
         }
         let empty =
@@ -370,18 +399,57 @@ impl<'a> Sampler<'a> {
         if let Amount::Scale(s) = request.amount {
             check_scale(s)?;
         }
-        if max <= 0.0 || integral <= 0.0 {
+        if max <= 0.0 || mean <= 0.0 {
             return Ok(empty);
         }
         // Powers of two bringing max to [1, 2): exact, and each representable.
         let e = -(max.log2().floor() as i32);
         let norm = [2f64.powi(e / 2), 2f64.powi(e - e / 2)];
-        let normalized_integral = integral * norm[0] * norm[1];
-        let scale = match request.amount {
+        // Normalize before multiplying by the area, so a subnormal density keeps its digits.
+        let normalized_integral = mean * norm[0] * norm[1] * area;
+        let mut scale = match request.amount {
             Amount::Count(n) => n as f64 / normalized_integral,
-            Amount::Scale(s) => s / (norm[0] * norm[1]),
+            Amount::Scale(s) => s / norm[0] / norm[1],
         };
         check_scale(scale)?;
+        let mut passes = 0;
+        loop {
+            passes += 1;
+            let mut stats = self.pass(density, offsets, request, region, norm, scale, buffers)?;
+            stats.passes = passes;
+            let summary = SampleSummary {
+                scale: scale * norm[0] * norm[1],
+                expected: scale * normalized_integral,
+                max_density: max,
+                stats,
+            };
+            let Amount::Count(n) = request.amount else { return Ok(summary) };
+            let got = buffers.samples.len();
+            let error = got as f64 / n as f64 - 1.0;
+            if error.abs() <= COUNT_TOLERANCE || passes > MAX_CALIBRATIONS || got == 0 {
+                return Ok(summary);
+            }
+            scale *= n as f64 / got as f64;
+        }
+    }
+
+    /// One walk of the tree at normalized scale `scale`, samples into `buffers.samples`.
+    #[allow(clippy::too_many_arguments)]
+    fn pass<D, O>(
+        &self,
+        density: &D,
+        offsets: &O,
+        request: &Request,
+        region: Rect,
+        norm: [f64; 2],
+        scale: f64,
+        buffers: &mut SampleBuffers,
+    ) -> Result<SampleStats, SampleError>
+    where
+        D: Density + ?Sized,
+        O: OffsetTable + ?Sized,
+    {
+        buffers.samples.clear();
         let ctx = Ctx {
             density,
             offsets,
@@ -421,12 +489,7 @@ impl<'a> Sampler<'a> {
         for p in parts.iter() {
             buffers.samples.extend_from_slice(p);
         }
-        Ok(SampleSummary {
-            scale: scale * norm[0] * norm[1],
-            expected: scale * normalized_integral,
-            max_density: max,
-            stats,
-        })
+        Ok(stats)
     }
 
     /// Expands `tasks` in place, breadth-wise and in order, until there are at least
@@ -555,8 +618,8 @@ impl<'a> Sampler<'a> {
             stats.culled_region += 1;
             return None;
         }
-        let bound = ctx.density.max_over(&DensityRect::around(centre, radius)) * ctx.norm[0] * ctx.norm[1];
-        let u = f64::from(rank) / self.lambda as f64;
+        let bound = ctx.normalize(ctx.density.max_over(&DensityRect::around(centre, radius)));
+        let u = dither(rank, self.lambda);
         if bound * ctx.scale * lv.area <= u {
             stats.culled_density += 1;
             return None;
@@ -573,12 +636,11 @@ impl<'a> Sampler<'a> {
         let k = e.tile.level as usize;
         let per_unit = ctx.scale * self.levels[k].area;
         let lambda = self.lambda as f64;
-        let u = f64::from(e.rank) / lambda;
+        let u = dither(e.rank, self.lambda);
         let base = self.reference_unit(&e.tile);
         let to_unit = self.levels[k + 1].to_unit;
         let s = e.tile.shape.index() * self.lambda;
         let key = ParentKey { shape: e.tile.shape };
-        let norm = ctx.norm[0] * ctx.norm[1];
         let centroid = |j: usize| base + complex_mul(self.child_centroid[s + j], to_unit);
         // Child j at column ρ, f = f(c_j) (normalized).
         let mut emit_one = |j: usize, rho: f64, f: f64| {
@@ -599,7 +661,7 @@ impl<'a> Sampler<'a> {
                 (centroid(j), f)
             } else {
                 let p = base + complex_mul(self.child_centroid[s + j] + offset, to_unit);
-                (p, ctx.density.value(p) * norm)
+                (p, ctx.normalize(ctx.density.value(p)))
             };
             if f > 0.0 && ctx.region.contains(p) {
                 out.push(Sample {
@@ -614,7 +676,7 @@ impl<'a> Sampler<'a> {
             Threshold::ParentMean => {
                 let mut sum = 0.0;
                 for (j, v) in values.iter_mut().enumerate() {
-                    *v = ctx.density.value(centroid(j)) * norm;
+                    *v = ctx.normalize(ctx.density.value(centroid(j)));
                     sum += *v;
                 }
                 let rho = sum / lambda * per_unit;
@@ -630,6 +692,22 @@ impl<'a> Sampler<'a> {
                     kept += 1.0;
                 }
             }
+            Threshold::ParentArea => {
+                let half = 0.5 * self.levels[k].area.sqrt();
+                let centre = base + complex_mul(self.centroid[e.tile.shape.index()], self.levels[k].to_unit);
+                let rho = ctx.normalize(ctx.density.mean_over(&DensityRect::around(centre, half))) * per_unit;
+                let mut kept = 0.0;
+                for j in 0..self.lambda {
+                    if kept + u >= rho {
+                        break;
+                    }
+                    let f = ctx.normalize(ctx.density.value(centroid(j)));
+                    if f > 0.0 {
+                        emit_one(j, rho, f);
+                        kept += 1.0;
+                    }
+                }
+            }
             Threshold::ChildPoint => {
                 // No child with j + u ≥ the tile's bound can pass.
                 let reach = e.bound * per_unit;
@@ -637,7 +715,7 @@ impl<'a> Sampler<'a> {
                     if j as f64 + u >= reach {
                         break;
                     }
-                    let f = ctx.density.value(centroid(j)) * norm;
+                    let f = ctx.normalize(ctx.density.value(centroid(j)));
                     let rho = f * per_unit;
                     if (j as f64) + u < rho {
                         emit_one(j, rho, f);
@@ -646,6 +724,14 @@ impl<'a> Sampler<'a> {
             }
         }
     }
+}
+
+/// The dither u = (rank + ½)/λ ∈ (0, 1) of a tile of rank `rank`: the midpoints of λ equal
+/// steps, so ⌈ρ − u⌉ averages to ρ over siblings, and ρ = 1 + ε (just past a level
+/// transition) emits exactly one child per tile, as ρ = λ − ε did one level up.
+#[inline]
+fn dither(rank: u32, lambda: usize) -> f64 {
+    (f64::from(rank) + 0.5) / lambda as f64
 }
 
 /// A scale must be finite and positive.

@@ -7,6 +7,7 @@ use std::time::Instant;
 use super::*;
 use crate::density::{DensityMapping, ImageDensity, ImageLimits, Procedural};
 use crate::sampling::CentroidOffsets;
+use crate::tiling::traverse::ROOT_SIDE;
 use crate::tiling::{LibraryKey, library};
 
 fn default_library() -> &'static RuleLibrary {
@@ -48,4 +49,351 @@ fn speed_probe() {
         }
     }
     let _ = Procedural::Constant(1.0);
+}
+
+fn positions(s: &Sampling) -> Vec<crate::DVec2> {
+    s.samples.iter().map(|x| x.position).collect()
+}
+
+fn darkness(name: &str) -> crate::density::DensityGrid {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../resources/images").join(name);
+    crate::density::load_darkness(&path, false, ImageLimits::default()).unwrap()
+}
+
+/// Density error (METRICS.md §4, B = 32) at 10⁵ points with centroids alone: every rule meets
+/// the issue's ≤ 0.5 on both test images, and the default rule is the best one on each
+/// (measured: camera 0.291 parent mean, 0.312 child point, 0.386 parent area; coffee 0.268,
+/// 0.290, 0.396). The
+/// control, white noise of the same density, sits near the i.i.d. value 1 and fails 0.5.
+#[test]
+fn density_error_at_1e5_beats_half_the_iid_floor() {
+    let lib = default_library();
+    let sampler = Sampler::new(lib).unwrap();
+    let offsets = CentroidOffsets::new(lib);
+    for name in ["camera.png", "coffee.png"] {
+        let density = image(name);
+        let grid = darkness(name);
+        let mut ratios = Vec::new();
+        for threshold in [Threshold::ParentMean, Threshold::ChildPoint, Threshold::ParentArea] {
+            let mut sum = 0.0;
+            for seed in 1..=3 {
+                let r = sampler
+                    .sample(&density, &offsets, &Request { threshold, seed, ..Request::count(100_000) })
+                    .unwrap();
+                let e = crate::metrics::cell_error(&positions(&r), &grid).unwrap();
+                sum += e.ratio;
+            }
+            let mean = sum / 3.0;
+            println!("{name} {threshold:?}: density error ratio {mean:.3} (mean of 3 roots)");
+            assert!(mean <= 0.5, "{name} {threshold:?}: ratio {mean:.3} > 0.5");
+            ratios.push((threshold, mean));
+        }
+        let best = ratios.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap().0;
+        assert_eq!(best, Threshold::default(), "{name}: the default rule should win: {ratios:?}");
+        let iid = crate::baseline::density_iid(&grid, 100_000, 7).unwrap();
+        let control = crate::metrics::cell_error(&iid, &grid).unwrap().ratio;
+        println!("{name} white-noise control: {control:.3}");
+        assert!(control > 0.5, "the control must fail the threshold: {control:.3}");
+    }
+}
+
+fn sampler() -> Sampler<'static> {
+    Sampler::new(default_library()).unwrap()
+}
+
+#[test]
+fn count_lands_within_one_percent_of_the_request() {
+    let s = sampler();
+    let offsets = CentroidOffsets::new(default_library());
+    let mut densities: Vec<(String, Box<dyn Density>)> = Vec::new();
+    for text in ["constant", "ramp:0.1,1", "gaussian:0.4,0.6,0.12", "julia"] {
+        densities.push((text.to_string(), Box::new(Procedural::parse(text).unwrap())));
+    }
+    densities.push(("camera".into(), Box::new(image("camera.png"))));
+    densities.push(("coffee".into(), Box::new(image("coffee.png"))));
+    let mut worst: f64 = 0.0;
+    let mut passes = 0;
+    for (name, d) in &densities {
+        for n in [10_000usize, 30_000, 100_000, 300_000] {
+            for threshold in [Threshold::ParentMean, Threshold::ChildPoint] {
+                let r = s.sample(d.as_ref(), &offsets, &Request { threshold, ..Request::count(n) }).unwrap();
+                let err = r.samples.len() as f64 / n as f64 - 1.0;
+                worst = worst.max(err.abs());
+                assert!(
+                    err.abs() <= 0.01,
+                    "{name} N={n} {threshold:?}: {} samples ({:+.2}%)",
+                    r.samples.len(),
+                    100.0 * err
+                );
+                passes = passes.max(r.summary.stats.passes);
+            }
+        }
+    }
+    println!("largest count error {:.3}%, at most {passes} walks", 100.0 * worst);
+}
+
+#[test]
+fn zero_density_gives_no_samples_and_a_step_none_on_its_white_side() {
+    let s = sampler();
+    let offsets = CentroidOffsets::new(default_library());
+    let zero = Procedural::Constant(0.0);
+    let r = s.sample(&zero, &offsets, &Request::count(10_000)).unwrap();
+    assert!(r.samples.is_empty());
+    assert_eq!(r.summary.max_density, 0.0);
+    let white = ImageDensity::from_values(64, 64, vec![0.0; 64 * 64]).unwrap();
+    assert!(s.sample(&white, &offsets, &Request::count(10_000)).unwrap().samples.is_empty());
+    // Left half black, right half white (or, for the control, very light grey).
+    for (light, expect_right) in [(0.0f32, false), (0.02, true)] {
+        let step =
+            ImageDensity::from_fn(256, 256, |p| if p.x < 0.5 { 1.0 } else { f64::from(light) }).unwrap();
+        for threshold in [Threshold::ParentMean, Threshold::ChildPoint, Threshold::ParentArea] {
+            let r = s.sample(&step, &offsets, &Request { threshold, ..Request::count(50_000) }).unwrap();
+            let right = r.samples.iter().filter(|x| x.position.x >= 0.5).count();
+            assert_eq!(right > 0, expect_right, "{threshold:?} light {light}: {right} samples on the right");
+            let err = r.samples.len() as f64 / 50_000.0 - 1.0;
+            assert!(err.abs() < 0.01, "{threshold:?} light {light}: count error {err:+.4}");
+        }
+    }
+}
+
+#[test]
+fn output_is_identical_for_one_and_two_threads() {
+    let s = sampler();
+    let offsets = CentroidOffsets::new(default_library());
+    let cam = image("camera.png");
+    let run = |threads: usize, threshold| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            s.sample(&cam, &offsets, &Request { threshold, seed: 5, ..Request::count(200_000) }).unwrap()
+        })
+    };
+    for threshold in [Threshold::ParentMean, Threshold::ChildPoint] {
+        let (a, b) = (run(1, threshold), run(2, threshold));
+        assert!(a.summary.stats.tasks >= TASKS as u64);
+        assert_eq!(a, b, "{threshold:?}");
+    }
+}
+
+/// A table without the level-transition anchor (every child at its centroid): the control of
+/// the continuity test.
+struct ZeroOffsets;
+
+impl OffsetTable for ZeroOffsets {
+    fn offset(&self, _: crate::sampling::ParentKey, _: u32, _: u32) -> DVec2 {
+        DVec2::ZERO
+    }
+    fn max_offset(&self) -> f64 {
+        0.0
+    }
+    fn name(&self) -> &str {
+        "zero"
+    }
+}
+
+/// For each point of `a`, the distance to the nearest point of `b` (grid of cell `cell`).
+fn nearest_distances(a: &[Sample], b: &[Sample], cell: f64) -> Vec<f64> {
+    use std::collections::HashMap;
+    let key = |p: DVec2| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
+    let mut grid: HashMap<(i64, i64), Vec<DVec2>> = HashMap::new();
+    for s in b {
+        grid.entry(key(s.position)).or_default().push(s.position);
+    }
+    a.iter()
+        .map(|s| {
+            let (i, j) = key(s.position);
+            let mut best = f64::INFINITY;
+            for di in -1..=1 {
+                for dj in -1..=1 {
+                    for q in grid.get(&(i + di, j + dj)).into_iter().flatten() {
+                        best = best.min((*q - s.position).length());
+                    }
+                }
+            }
+            best
+        })
+        .collect()
+}
+
+/// Sampling a constant density just below and just above a level transition (a tile's ρ
+/// crossing λ) and a rank-range transition (ρ crossing 12 + u for the tiles of rank 0, which
+/// then gain their 13th child) gives nearly the same
+/// points: counts within 0.5% and every point within 10⁻³ mean spacings of a point of the
+/// other set (the anchor moves a point by ε·|anchor|, ε = 10⁻⁶). Control: without the anchor
+/// (every child at its centroid) the level transition moves points by a good fraction of a
+/// spacing.
+#[test]
+fn sampling_is_continuous_across_level_and_rank_transitions() {
+    let lib = default_library();
+    let s = sampler();
+    let lambda = f64::from(lib.subdivision().lambda());
+    let m = lib.shapes().polyhexes().cell_count() as f64;
+    let one = Procedural::Constant(1.0);
+    let area = |k: i32| m * 3f64.sqrt() / 2.0 / lambda.powi(k) / (ROOT_SIDE * ROOT_SIDE);
+    // A tile of level 3 descends when s·a_3 ≥ λ; ρ = s·a_3 crosses an integer r at s = r/a_3.
+    let region = Some(Rect::new(DVec2::splat(0.3), DVec2::splat(0.7)).unwrap());
+    let run = |scale: f64, offsets: &dyn OffsetTable| {
+        s.sample(&one, offsets, &Request { amount: Amount::Scale(scale), region, ..Request::count(1) })
+            .unwrap()
+    };
+    let eps = 1e-6;
+    let centroids = CentroidOffsets::new(lib);
+    for (what, at, offsets, continuous) in [
+        ("level", lambda / area(3), &centroids as &dyn OffsetTable, true),
+        ("rank range 12 + ½/λ", (12.0 + 0.5 / lambda) / area(3), &centroids, true),
+        ("level without anchor", lambda / area(3), &ZeroOffsets, false),
+    ] {
+        let (lo, hi) = (run(at * (1.0 - eps), offsets), run(at * (1.0 + eps), offsets));
+        let (nl, nh) = (lo.samples.len() as f64, hi.samples.len() as f64);
+        assert!(nl > 1000.0, "{what}: {nl} samples");
+        let spacing = (0.16 / nl).sqrt();
+        let d: Vec<f64> = nearest_distances(&lo.samples, &hi.samples, spacing)
+            .into_iter()
+            .chain(nearest_distances(&hi.samples, &lo.samples, spacing))
+            .collect();
+        let far = d.iter().filter(|&&x| x > 1e-3 * spacing).count() as f64 / d.len() as f64;
+        let levels = |r: &Sampling| r.samples.iter().map(|x| x.level).max().unwrap();
+        println!(
+            "{what}: {nl} vs {nh} samples, levels {} → {}, {:.2}% of points moved more than 1e-3 spacings",
+            levels(&lo),
+            levels(&hi),
+            100.0 * far
+        );
+        if continuous {
+            assert!((nh / nl - 1.0).abs() < 0.005, "{what}: counts {nl} and {nh}");
+            assert!(far < 0.005, "{what}: {:.2}% of the points moved", 100.0 * far);
+        } else {
+            assert!(far > 0.5, "control {what}: only {:.2}% of the points moved", 100.0 * far);
+        }
+    }
+}
+
+/// Exact level-0 position of the centroid of `tile` (mean of its m hex centres), rounded once
+/// to f64 per component: Eisenstein integers in i128, then one division (the √3 of y adds one
+/// more rounding). The high-precision reference of the stress test.
+fn exact_unit_centroid(lib: &RuleLibrary, tile: &Tile) -> DVec2 {
+    let sub = lib.subdivision();
+    let hexes = lib.tile_hexes(tile);
+    let (mut q, mut r) = (0i128, 0i128);
+    for h in &hexes {
+        q += i128::from(h.q());
+        r += i128::from(h.r());
+    }
+    // Cells are q + rζ, ζ = e^{iπ/3}, ζ² = ζ − 1; conj(q + rζ) = (q + r) − rζ.
+    // α^{-k} = conj(α^k)/λ^k.
+    let a = sub.alpha_pow(tile.level).unwrap();
+    let (aq, ar) = (i128::from(a.q()) + i128::from(a.r()), -i128::from(a.r()));
+    let pq = q * aq - r * ar;
+    let pr = q * ar + r * aq + r * ar;
+    let denominator = 2 * hexes.len() as i128 * i128::from(sub.lambda()).pow(tile.level);
+    let ratio = |num: i128| (num / denominator) as f64 + (num % denominator) as f64 / denominator as f64;
+    let level0 = DVec2::new(ratio(2 * pq + pr), ratio(pr) * 3f64.sqrt());
+    crate::tiling::traverse::unit_from_level0(level0)
+}
+
+/// The deepest supported level in tiny windows far from the origin (near the corners of the
+/// unit square): no NaN, every sample in the window and at a tile centroid of its level, to
+/// within 10⁻¹⁵ (absolute, unit-square units: 9 ulps of 1, the frame's documented bound
+/// with room; a level-18 tile of λ = 37 is about 10⁻¹³ across) of the exact position.
+#[test]
+fn deepest_levels_in_tiny_far_windows_stay_exact() {
+    use crate::tiling::{Levels, Query, Traverser};
+    let lib = default_library();
+    let s = sampler();
+    let max_level = lib.subdivision().max_level();
+    let one = Procedural::Constant(1.0);
+    for corner in [DVec2::new(0.97, 0.03), DVec2::new(0.02, 0.96), DVec2::new(0.985, 0.985)] {
+        let side = 1e-12;
+        let window = Rect::new(corner, corner + DVec2::splat(side)).unwrap();
+        let r =
+            s.sample(&one, &ZeroOffsets, &Request { region: Some(window), ..Request::count(400) }).unwrap();
+        assert!(r.samples.len() >= 300, "{} samples", r.samples.len());
+        let level = r.samples.iter().map(|x| x.level).max().unwrap();
+        assert_eq!(u32::from(level), max_level, "the window reaches the deepest level");
+        let mut traverser = Traverser::new(lib, Root::from_seed(lib, 1));
+        let mut exact: Vec<(u8, DVec2)> = Vec::new();
+        for l in (u32::from(level) - 1)..=u32::from(level) {
+            traverser
+                .visit(&Query { level: l, region: window, rank_range: None, levels: Levels::Last }, |v| {
+                    exact.push((l as u8, exact_unit_centroid(lib, &v.tile)));
+                })
+                .unwrap();
+        }
+        let mut worst: f64 = 0.0;
+        for x in &r.samples {
+            assert!(x.position.is_finite() && x.radius.is_finite());
+            assert!(window.contains(x.position));
+            let d = exact
+                .iter()
+                .filter(|(l, _)| *l == x.level)
+                .map(|(_, p)| (*p - x.position).length())
+                .fold(f64::INFINITY, f64::min);
+            worst = worst.max(d);
+        }
+        println!("corner {corner}: {} samples at level {level}, worst error {worst:.2e}", r.samples.len());
+        assert!(worst <= 1e-15, "error {worst:e}");
+    }
+}
+
+/// Densities of 10⁻¹², 1 and subnormal size behave alike: the same count, and bit-identical
+/// output for power-of-two multiples (the sampler normalizes by powers of two).
+#[test]
+fn extreme_density_scales_behave() {
+    let s = sampler();
+    let offsets = CentroidOffsets::new(default_library());
+    let run = |d: &dyn Density| s.sample(d, &offsets, &Request::count(20_000)).unwrap();
+    let one = run(&Procedural::Constant(1.0));
+    let tiny = run(&Procedural::Constant(1e-12));
+    let subnormal = run(&Procedural::Constant(2f64.powi(-1050)));
+    assert!(subnormal.summary.max_density > 0.0 && subnormal.summary.max_density < f64::MIN_POSITIVE);
+    assert_eq!(one.samples.len(), subnormal.samples.len());
+    assert_eq!(one.samples, subnormal.samples);
+    assert!((tiny.samples.len() as f64 / one.samples.len() as f64 - 1.0).abs() < 0.005);
+    // An f32 image with subnormal pixels next to ordinary ones.
+    let img = ImageDensity::from_values(2, 1, vec![1e-40, 1e-40]).unwrap();
+    let r = run(&img);
+    assert!((r.samples.len() as f64 / 20_000.0 - 1.0).abs() < 0.01, "{}", r.samples.len());
+    assert!(r.samples.iter().all(|x| x.radius.is_finite() && x.radius > 0.0));
+}
+
+/// A density that returns NaN somewhere.
+struct Broken;
+
+impl Density for Broken {
+    fn domain(&self) -> crate::points::Domain {
+        crate::points::Domain { width: 1.0, height: 1.0 }
+    }
+    fn value(&self, p: DVec2) -> f64 {
+        if p.x > 0.5 { f64::NAN } else { 1.0 }
+    }
+    fn max_over(&self, r: &crate::density::Rect) -> f64 {
+        if r.max.x > 0.5 { f64::NAN } else { 1.0 }
+    }
+    fn mean_over(&self, r: &crate::density::Rect) -> f64 {
+        self.max_over(r)
+    }
+    fn integral(&self) -> f64 {
+        f64::NAN
+    }
+}
+
+#[test]
+fn bad_requests_are_refused_with_their_value() {
+    let s = sampler();
+    let offsets = CentroidOffsets::new(default_library());
+    let one = Procedural::Constant(1.0);
+    assert_eq!(s.sample(&one, &offsets, &Request::count(0)).unwrap_err(), SampleError::ZeroCount);
+    assert!(matches!(
+        s.sample(&one, &offsets, &Request::count(MAX_COUNT + 1)),
+        Err(SampleError::CountTooLarge { .. })
+    ));
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let r = Request { amount: Amount::Scale(bad), ..Request::count(1) };
+        assert!(matches!(s.sample(&one, &offsets, &r), Err(SampleError::BadScale { .. })), "{bad}");
+    }
+    let outside = Rect::new(DVec2::splat(2.0), DVec2::splat(3.0)).unwrap();
+    let r = Request { region: Some(outside), ..Request::count(10) };
+    assert!(matches!(s.sample(&one, &offsets, &r), Err(SampleError::OutsideDomain { .. })));
+    let e = s.sample(&Broken, &offsets, &Request::count(100)).unwrap_err();
+    assert!(matches!(e, SampleError::NotFinite { .. }), "{e}");
+    assert!(e.to_string().contains("not finite"));
 }
