@@ -1,6 +1,7 @@
 //! `trihex`: the desktop app (no arguments) and the command line (subcommands).
 
 mod cli;
+mod default_image;
 mod plot;
 
 use std::process::ExitCode;

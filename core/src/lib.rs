@@ -9,7 +9,8 @@
 //! - [`points`]: point sets and the point-file formats (CSV, binary), with the domain convention.
 //! - [`density`]: densities for sampling and measurement: the [`density::Density`] trait,
 //!   image densities with a user mapping and a max/sum pyramid, procedural densities.
-//! - [`export`]: SVG pages of stipples for print and pen plotters, with plotter ordering.
+//! - [`export`]: stipples on a page: SVG for print and pen plotters (with plotter ordering),
+//!   PNG renderings and CSV, on one page geometry.
 //! - [`seed`]: seed mixing (SplitMix64) for reproducible derived seeds.
 //! - [`spectrum`]: Fourier analysis of point sets (periodogram, radial power, anisotropy,
 //!   scalars, peak amplitude, pair correlation, spacing statistics).

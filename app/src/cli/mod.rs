@@ -4,13 +4,17 @@
 //! errors also exit with 2).
 
 mod baseline;
+mod bench;
+mod density_args;
 mod density_error;
 mod gen_rules;
 mod input;
 mod output;
+mod outputs;
 mod sample;
 mod spectrum;
 mod stats;
+mod stipple;
 mod tiles;
 mod tiling_args;
 
@@ -42,6 +46,10 @@ pub enum Command {
     Tiles(tiles::Args),
     /// The counts of one tiling system: triplets, shapes, rules, collared ids, index and LUT sizes.
     Stats(stats::Args),
+    /// Stipples an image onto a page: SVG for print or pen plotters, optionally PNG and CSV.
+    Stipple(stipple::Args),
+    /// Time against error: each method on the uniform square and images, 1 and all threads.
+    Bench(bench::Args),
 }
 
 /// Runs one subcommand.
@@ -54,6 +62,8 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Sample(args) => sample::run(&args),
         Command::Tiles(args) => tiles::run(&args),
         Command::Stats(args) => stats::run(&args),
+        Command::Stipple(args) => stipple::run(&args),
+        Command::Bench(args) => bench::run(&args),
     }
 }
 

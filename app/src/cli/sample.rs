@@ -1,13 +1,20 @@
-//! `trihex sample`: uniform sampling of the unit square by the tile hierarchy, one point per
-//! tile (ALGORITHM.md §7 "Uniform density").
+//! `trihex sample`: samples of the unit square from the tile hierarchy, uniform or following a
+//! density (an image or a procedural function), as a point file (ALGORITHM.md §7).
 
 use std::path::PathBuf;
+use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
-use trihex::tiling::{Root, UniformPlan, sample_centroids_with};
+use trihex::DVec2;
+use trihex::density::Procedural;
+use trihex::points::{write_points_binary, write_points_csv};
+use trihex::sampling::{Amount, CentroidOffsets, Request, Sample, Sampler, Threshold};
+use trihex::tiling::{Root, UniformPlan, sample_centroids_with, traverse::Rect};
 
+use super::density_args::{MappingArgs, load_image, procedural};
 use super::output::{check_point_count, write_xy};
+use super::outputs::Outputs;
 use super::tiling_args::TilingArgs;
 
 /// Where each tile's sample sits.
@@ -18,27 +25,71 @@ pub enum Lut {
     None,
 }
 
+/// The emission rule of the adaptive sampler (`trihex::sampling::Threshold`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ThresholdArg {
+    /// The authors' rule: a tile's expected count from the mean density at its children
+    /// (lowest density error, measured; the default).
+    ParentMean,
+    /// Each child against its own density (an ordered-dither threshold map).
+    ChildPoint,
+    /// The authors' rule with the tile's area mean from the density pyramid.
+    ParentArea,
+}
+
+impl ThresholdArg {
+    /// The library's rule.
+    pub fn threshold(self) -> Threshold {
+        match self {
+            ThresholdArg::ParentMean => Threshold::ParentMean,
+            ThresholdArg::ChildPoint => Threshold::ChildPoint,
+            ThresholdArg::ParentArea => Threshold::ParentArea,
+        }
+    }
+}
+
 /// Arguments of `trihex sample`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Offset table moving each sample from its tile's centroid (only `none` for now).
-    #[arg(long, value_enum)]
+    #[arg(long, value_enum, default_value_t = Lut::None)]
     lut: Lut,
-    /// About this many points in the unit square: every tile of the first level L that has at
-    /// least N tiles in the square, inside a centred zoom sized for N (see --rank-prefix).
+    /// About this many points: in the window (or the density's domain), within 1% for
+    /// N ≥ 10⁴ when a density is given. Without a density and window: every tile of the first
+    /// level L that has at least N tiles in the square, inside a centred zoom sized for N.
     #[arg(short = 'n', long = "count", value_name = "N")]
     count: usize,
+    /// A density image (any format the `image` crate reads; darker is denser, see --invert).
+    #[arg(long, value_name = "IMAGE", conflicts_with = "density_fn")]
+    density: Option<PathBuf>,
+    /// A procedural density on the unit square: `constant[:V]`, `ramp[:A,B]`,
+    /// `gaussian[:CX,CY,SIGMA]`, `julia[:RE,IM]`.
+    #[arg(long = "density-fn", value_name = "NAME")]
+    density_fn: Option<String>,
+    #[command(flatten)]
+    mapping: MappingArgs,
+    /// The adaptive emission rule.
+    #[arg(long, value_enum, default_value_t = ThresholdArg::ParentMean)]
+    threshold: ThresholdArg,
     #[command(flatten)]
     tiling: TilingArgs,
-    /// Lay the count out by rank instead: the whole square, every level-(L−1) tile and its
-    /// children of rank < r (the layout offsets and adaptive sampling use; without offsets
-    /// it repeats the parents' lattice, with spectral peaks near 1.86√N/√r).
-    #[arg(long)]
+    /// Lay a uniform count out by rank instead (no density, no window): the whole square,
+    /// every level-(L−1) tile and its children of rank < r (without offsets it repeats the
+    /// parents' lattice, with spectral peaks near 1.86√N/√r).
+    #[arg(long, conflicts_with_all = ["density", "density_fn", "window"])]
     rank_prefix: bool,
     /// Seed choosing the root tile's shape.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Output point file: CSV (`x,y`), or the binary format when the name ends in `.thp`.
+    /// Worker threads (0: all cores). The output is the same for every count.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Only the square [X0, X0 + W] × [Y0, Y0 + W] of the unit square (y up); N counts the
+    /// points inside it.
+    #[arg(long, num_args = 3, value_names = ["X0", "Y0", "W"], allow_negative_numbers = true)]
+    window: Option<Vec<f64>>,
+    /// Output point file: CSV (`x,y`, plus `radius,level,rank` for adaptive samples), or
+    /// the binary format when the name ends in `.thp`.
     #[arg(short = 'o', long = "output", value_name = "OUT.csv")]
     output: PathBuf,
 }
@@ -47,16 +98,73 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<()> {
     check_point_count("--count", args.count)?;
     let lib = args.tiling.library()?;
-    let points = match args.lut {
-        Lut::None => {
-            let root = Root::from_seed(lib, args.seed);
-            let plan = if args.rank_prefix {
-                UniformPlan::rank_prefix(lib, args.count)?
-            } else {
-                UniformPlan::new(lib, args.count)?
-            };
-            sample_centroids_with(lib, root, &plan)?
-        }
+    let Lut::None = args.lut;
+    let window = args.window.as_deref().map(parse_window).transpose()?;
+    let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
+    if args.density.is_none() && args.density_fn.is_none() && window.is_none() {
+        let root = Root::from_seed(lib, args.seed);
+        let plan = if args.rank_prefix {
+            UniformPlan::rank_prefix(lib, args.count)?
+        } else {
+            UniformPlan::new(lib, args.count)?
+        };
+        let points = sample_centroids_with(lib, root, &plan)?;
+        return outputs.write("-o", |p| write_xy(p, &points));
+    }
+    let density: Box<dyn trihex::density::Density> = match (&args.density, &args.density_fn) {
+        (Some(path), _) => Box::new(load_image(path, &args.mapping)?),
+        (None, Some(text)) => Box::new(procedural(text)?),
+        (None, None) => Box::new(Procedural::Constant(1.0)),
     };
-    write_xy(&args.output, &points)
+    let sampler = Sampler::new(lib)?;
+    let offsets = CentroidOffsets::new(lib);
+    let request = Request {
+        amount: Amount::Count(args.count),
+        region: window,
+        threshold: args.threshold.threshold(),
+        seed: args.seed,
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build().context("thread pool")?;
+    let start = Instant::now();
+    let sampling = pool.install(|| sampler.sample(density.as_ref(), &offsets, &request))?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let n = sampling.samples.len();
+    if n == 0 {
+        eprintln!("the density is zero over the region: 0 samples written");
+    } else {
+        eprintln!(
+            "{n} samples ({:+.2}% of {}) in {:.1} ms, {} walk(s), {} threads",
+            100.0 * (n as f64 / args.count as f64 - 1.0),
+            args.count,
+            elapsed * 1e3,
+            sampling.summary.stats.passes,
+            pool.current_num_threads()
+        );
+    }
+    outputs.write("-o", |p| write_samples(p, &sampling.samples))
+}
+
+/// The window flag's square, checked.
+fn parse_window(v: &[f64]) -> Result<Rect> {
+    let [x0, y0, w] = v else { bail!("--window takes three numbers: X0 Y0 W") };
+    if !(w.is_finite() && *w > 0.0) {
+        bail!("--window: the side W = {w} must be a finite positive number");
+    }
+    Ok(Rect::square(DVec2::new(*x0, *y0), *w)?)
+}
+
+/// Writes adaptive samples: `x,y,radius,level,rank` (binary for `.thp`), atomically.
+fn write_samples(path: &std::path::Path, samples: &[Sample]) -> Result<()> {
+    const COLUMNS: [&str; 5] = ["x", "y", "radius", "level", "rank"];
+    let rows: Vec<[f64; 5]> = samples
+        .iter()
+        .map(|s| [s.position.x, s.position.y, f64::from(s.radius), f64::from(s.level), f64::from(s.rank)])
+        .collect();
+    let rows = rows.iter().map(|r| r.as_slice());
+    if path.extension().is_some_and(|e| e == "thp") {
+        write_points_binary(path, &COLUMNS, rows)?;
+    } else {
+        write_points_csv(path, &COLUMNS, rows)?;
+    }
+    Ok(())
 }

@@ -1,5 +1,6 @@
 //! Image densities for the sampler: a mapped f32 pixel grid with its max/sum pyramid.
 
+use std::io::{BufRead, Cursor, Seek};
 use std::path::Path;
 
 use super::field::{Density, Rect};
@@ -39,11 +40,39 @@ pub fn load_luminance(
     luminance: Luminance,
     limits: ImageLimits,
 ) -> Result<(usize, usize, Vec<f32>), DensityError> {
-    let err = |message: String| DensityError::Image { path: path.display().to_string(), message };
-    let mut reader = image::ImageReader::open(path)
-        .map_err(|e| err(format!("cannot open image: {e}")))?
-        .with_guessed_format()
-        .map_err(|e| err(format!("cannot read image: {e}")))?;
+    let source = path.display().to_string();
+    let reader = image::ImageReader::open(path)
+        .map_err(|e| image_error(&source, format!("cannot open image: {e}")))?;
+    decode_luminance(reader, &source, luminance, limits)
+}
+
+/// [`load_luminance`] of an encoded image held in memory (e.g. one embedded in a binary);
+/// the format is guessed from the bytes, errors name the source "in-memory image".
+pub fn load_luminance_bytes(
+    bytes: &[u8],
+    luminance: Luminance,
+    limits: ImageLimits,
+) -> Result<(usize, usize, Vec<f32>), DensityError> {
+    decode_luminance(image::ImageReader::new(Cursor::new(bytes)), IN_MEMORY, luminance, limits)
+}
+
+/// How errors name an image decoded from bytes.
+const IN_MEMORY: &str = "in-memory image";
+
+fn image_error(source: &str, message: String) -> DensityError {
+    DensityError::Image { path: source.to_string(), message }
+}
+
+/// The decoding shared by [`load_luminance`] and [`load_luminance_bytes`]; `source` names the
+/// image in errors.
+fn decode_luminance<R: BufRead + Seek>(
+    reader: image::ImageReader<R>,
+    source: &str,
+    luminance: Luminance,
+    limits: ImageLimits,
+) -> Result<(usize, usize, Vec<f32>), DensityError> {
+    let err = |message: String| image_error(source, message);
+    let mut reader = reader.with_guessed_format().map_err(|e| err(format!("cannot read image: {e}")))?;
     let mut lim = image::Limits::default();
     lim.max_image_width = Some(limits.max_side);
     lim.max_image_height = Some(limits.max_side);
@@ -72,6 +101,11 @@ pub fn load_luminance(
     Ok((w, h, values))
 }
 
+/// Validates `mapping`, the error naming the image `source` and the parameter.
+fn validated(mapping: &DensityMapping, source: &str) -> Result<(), DensityError> {
+    mapping.validate().map_err(|e| image_error(source, e.to_string()))
+}
+
 impl ImageDensity {
     /// Loads an image and maps it ([`DensityMapping`], validated first): blur (if any) on the
     /// luminance, then the per-pixel mapping.
@@ -80,10 +114,19 @@ impl ImageDensity {
         mapping: &DensityMapping,
         limits: ImageLimits,
     ) -> Result<ImageDensity, DensityError> {
-        mapping
-            .validate()
-            .map_err(|e| DensityError::Image { path: path.display().to_string(), message: e.to_string() })?;
+        validated(mapping, &path.display().to_string())?;
         let (w, h, y) = load_luminance(path, mapping.luminance, limits)?;
+        ImageDensity::from_luminance(w, h, y, mapping)
+    }
+
+    /// [`ImageDensity::load`] of an encoded image held in memory ([`load_luminance_bytes`]).
+    pub fn from_bytes(
+        bytes: &[u8],
+        mapping: &DensityMapping,
+        limits: ImageLimits,
+    ) -> Result<ImageDensity, DensityError> {
+        validated(mapping, IN_MEMORY)?;
+        let (w, h, y) = load_luminance_bytes(bytes, mapping.luminance, limits)?;
         ImageDensity::from_luminance(w, h, y, mapping)
     }
 
@@ -290,6 +333,28 @@ mod tests {
             ImageDensity::load(&dir.join("empty.png"), &DensityMapping::default(), ImageLimits::default())
                 .is_err()
         );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn bytes_load_like_files() {
+        let dir = tempfile_dir().join("bytes");
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("ramp.png");
+        let img = image::GrayImage::from_fn(16, 8, |x, _| image::Luma([(x * 16) as u8]));
+        img.save(&path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let mapping = DensityMapping { gamma: 2.0, ..Default::default() };
+        let from_file = ImageDensity::load(&path, &mapping, ImageLimits::default()).unwrap();
+        let from_bytes = ImageDensity::from_bytes(&bytes, &mapping, ImageLimits::default()).unwrap();
+        assert_eq!(from_file, from_bytes);
+        let e = ImageDensity::from_bytes(&bytes[..40], &mapping, ImageLimits::default()).unwrap_err();
+        assert!(e.to_string().starts_with("in-memory image: cannot decode"), "{e}");
+        let e = ImageDensity::from_bytes(b"", &mapping, ImageLimits::default()).unwrap_err();
+        assert!(e.to_string().contains("in-memory image"), "{e}");
+        let bad = DensityMapping { gamma: 0.0, ..Default::default() };
+        let e = ImageDensity::from_bytes(&bytes, &bad, ImageLimits::default()).unwrap_err();
+        assert!(e.to_string().contains("gamma"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 

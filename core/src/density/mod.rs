@@ -23,7 +23,7 @@ pub mod procedural;
 
 pub use field::{Density, Rect};
 pub use grid::{DensityError, DensityGrid};
-pub use image_density::{ImageDensity, load_luminance};
+pub use image_density::{ImageDensity, load_luminance, load_luminance_bytes};
 pub use image_file::{ImageLimits, load_darkness};
 pub use mapping::{DensityMapping, Luminance, MappingError};
 pub use mip::MipPyramid;

@@ -14,102 +14,12 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
+use super::ExportError;
 use super::order::{plotter_order, travel};
+use super::page::{Page, PageFit, check_dots};
 use crate::DVec2;
 use crate::atomic_write::write_atomically;
 use crate::points::Domain;
-
-/// Errors of the SVG export, naming the offending value.
-#[derive(Debug, thiserror::Error)]
-pub enum ExportError {
-    /// A page size that is not `A0`–`A6`, `Letter`, `Legal` or `WxHmm`.
-    #[error("page {0:?} is not A0–A6, Letter, Legal or WIDTHxHEIGHTmm (e.g. 300x200mm)")]
-    BadPage(String),
-    /// A page, margin or dot size that is not finite and positive, or margins that leave no
-    /// room.
-    #[error("{what} = {value} mm is not usable ({why})")]
-    BadSize {
-        /// The parameter.
-        what: &'static str,
-        /// Its value.
-        value: f64,
-        /// Why.
-        why: &'static str,
-    },
-    /// A dot that is not finite.
-    #[error("dot {index} at ({x}, {y}) with radius {r} is not finite")]
-    BadDot {
-        /// Its index.
-        index: usize,
-        /// x.
-        x: f64,
-        /// y.
-        y: f64,
-        /// radius (mm).
-        r: f64,
-    },
-    /// Writing failed.
-    #[error(transparent)]
-    Io(#[from] std::io::Error),
-}
-
-/// A page in millimetres with uniform margins.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Page {
-    /// Width (mm).
-    pub width_mm: f64,
-    /// Height (mm).
-    pub height_mm: f64,
-    /// Margin on every side (mm).
-    pub margin_mm: f64,
-}
-
-impl Page {
-    /// Parses `A0`..`A6` (portrait), `Letter`, `Legal` or `WxHmm` (e.g. `300x200mm`), with a
-    /// margin in mm; checks that something fits inside the margins.
-    pub fn parse(text: &str, margin_mm: f64) -> Result<Page, ExportError> {
-        let t = text.trim();
-        let (w, h) = match t.to_ascii_lowercase().as_str() {
-            "a0" => (841.0, 1189.0),
-            "a1" => (594.0, 841.0),
-            "a2" => (420.0, 594.0),
-            "a3" => (297.0, 420.0),
-            "a4" => (210.0, 297.0),
-            "a5" => (148.0, 210.0),
-            "a6" => (105.0, 148.0),
-            "letter" => (215.9, 279.4),
-            "legal" => (215.9, 355.6),
-            other => {
-                let body = other.strip_suffix("mm").ok_or_else(|| ExportError::BadPage(t.to_string()))?;
-                let (a, b) = body.split_once('x').ok_or_else(|| ExportError::BadPage(t.to_string()))?;
-                let parse =
-                    |s: &str| s.trim().parse::<f64>().map_err(|_| ExportError::BadPage(t.to_string()));
-                (parse(a)?, parse(b)?)
-            }
-        };
-        let page = Page { width_mm: w, height_mm: h, margin_mm };
-        page.validate()?;
-        Ok(page)
-    }
-
-    /// Checks sizes: finite, positive page up to 10 m, margin ≥ 0 leaving room.
-    pub fn validate(&self) -> Result<(), ExportError> {
-        for (what, value) in [("page width", self.width_mm), ("page height", self.height_mm)] {
-            if !(value.is_finite() && value > 0.0 && value <= 10_000.0) {
-                return Err(ExportError::BadSize { what, value, why: "must be in (0, 10000]" });
-            }
-        }
-        let m = self.margin_mm;
-        if !(m.is_finite() && m >= 0.0 && 2.0 * m < self.width_mm.min(self.height_mm)) {
-            return Err(ExportError::BadSize {
-                what: "margin",
-                value: m,
-                why: "must be ≥ 0 and leave room on the page",
-            });
-        }
-        Ok(())
-    }
-}
 
 /// How dots are drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -153,15 +63,6 @@ pub struct SvgReport {
     pub mm_per_unit: f64,
 }
 
-/// The fit of a domain into a page: page_mm = offset + scale·(x, height − y).
-fn fit(domain: Domain, page: &Page) -> (f64, DVec2) {
-    let (aw, ah) = (page.width_mm - 2.0 * page.margin_mm, page.height_mm - 2.0 * page.margin_mm);
-    let scale = (aw / domain.width).min(ah / domain.height);
-    let used = DVec2::new(domain.width, domain.height) * scale;
-    let offset = DVec2::new(page.margin_mm + 0.5 * (aw - used.x), page.margin_mm + 0.5 * (ah - used.y));
-    (scale, offset)
-}
-
 /// Escapes text for an XML comment (no `--`).
 fn comment_safe(s: &str) -> String {
     s.replace("--", "- -").replace(['<', '>'], "")
@@ -183,15 +84,10 @@ pub fn write_svg(
             why: "must be in (0, 50]",
         });
     }
-    for (i, (p, &r)) in points.iter().zip(radii_mm).enumerate() {
-        if !(p.is_finite() && r.is_finite() && r >= 0.0) {
-            return Err(ExportError::BadDot { index: i, x: p.x, y: p.y, r });
-        }
-    }
+    check_dots(points, radii_mm)?;
     let n = points.len().min(radii_mm.len());
-    let (scale, offset) = fit(options.domain, &options.page);
-    let to_page = |p: DVec2| offset + DVec2::new(p.x, options.domain.height - p.y) * scale;
-    let page_pts: Vec<DVec2> = points[..n].iter().map(|&p| to_page(p)).collect();
+    let fit = PageFit::new(options.domain, &options.page)?;
+    let page_pts: Vec<DVec2> = points[..n].iter().map(|&p| fit.page_from_domain(p)).collect();
     let input: Vec<usize> = (0..n).collect();
     let order = match options.style {
         DotStyle::Circle => input.clone(),
@@ -251,7 +147,7 @@ pub fn write_svg(
         dots: n,
         pen_up_mm: travel(&page_pts, &order),
         pen_up_input_order_mm: travel(&page_pts, &input),
-        mm_per_unit: scale,
+        mm_per_unit: fit.mm_per_unit(),
     })
 }
 
@@ -322,14 +218,7 @@ mod tests {
     }
 
     #[test]
-    fn bad_pages_and_dots_are_named() {
-        assert!(Page::parse("A4", 10.0).is_ok());
-        assert_eq!(Page::parse("300x200mm", 5.0).unwrap().width_mm, 300.0);
-        for bad in ["B5", "300x200", "x200mm", "300xmm"] {
-            assert!(matches!(Page::parse(bad, 0.0), Err(ExportError::BadPage(_))), "{bad}");
-        }
-        assert!(matches!(Page::parse("A4", 150.0), Err(ExportError::BadSize { what: "margin", .. })));
-        assert!(matches!(Page::parse("0x10mm", 0.0), Err(ExportError::BadSize { .. })));
+    fn bad_dots_are_named() {
         let dir = std::env::temp_dir();
         let e = write_svg(
             &dir.join("never.svg"),

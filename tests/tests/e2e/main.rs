@@ -1,8 +1,10 @@
 //! End-to-end tests of the `trihex` command line (one integration-test binary).
 
 mod baseline_cli;
+mod bench_cli;
 mod density_error_cli;
 mod sample_cli;
 mod spectrum_cli;
 mod stats_cli;
+mod stipple_cli;
 mod tiles_cli;

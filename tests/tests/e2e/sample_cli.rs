@@ -62,7 +62,121 @@ fn bad_sample_requests_are_refused() {
     assert_refused(&sample(&out, &["--count", "100", "--polyhex", "5"]), "m = 5");
     let o = trihex(&["sample", "--lut", "bnot", "--count", "100", "-o", out.to_str().unwrap()]);
     assert_refused(&o, "unknown LUT");
-    let o = trihex(&["sample", "--count", "100", "-o", out.to_str().unwrap()]);
-    assert_refused(&o, "--lut missing");
     assert!(!out.exists(), "no output after a refusal");
+    // --lut is optional (default none): the same file as --lut none.
+    let o = trihex(&["sample", "--count", "100", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let with = dir.path().join("with.csv");
+    assert!(
+        trihex(&["sample", "--lut", "none", "--count", "100", "-o", with.to_str().unwrap()]).status.success()
+    );
+    assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&with).unwrap());
+}
+
+/// Adaptive sampling from an image and a procedural density: the count within 1% of N,
+/// byte-identical files for 1 and 2 threads, samples only where the density is positive.
+#[test]
+fn density_sampling_counts_and_is_identical_across_thread_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name);
+    let camera = trihex_tests::workspace_root().join("resources/images/camera.png");
+    let camera = camera.to_str().unwrap();
+    for threads in ["1", "2"] {
+        let out = path(&format!("t{threads}.csv"));
+        let o = trihex(&[
+            "sample",
+            "-n",
+            "20000",
+            "--density",
+            camera,
+            "--threads",
+            threads,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let one = std::fs::read(path("t1.csv")).unwrap();
+    assert!(one.starts_with(b"x,y,radius,level,rank\n"), "header");
+    assert_eq!(one, std::fs::read(path("t2.csv")).unwrap(), "1 and 2 threads differ");
+    let pts = read_xy(&path("t1.csv"));
+    assert!((pts.len() as f64 / 20_000.0 - 1.0).abs() <= 0.01, "{} points", pts.len());
+    // A half-white image: nothing on the white half; the control, light grey, has points there.
+    for (grey, expect) in [(255u8, false), (240, true)] {
+        let img = image::GrayImage::from_fn(64, 64, |x, _| image::Luma([if x < 32 { 0 } else { grey }]));
+        let file = path(&format!("step{grey}.png"));
+        img.save(&file).unwrap();
+        let out = path(&format!("step{grey}.csv"));
+        let o = trihex(&[
+            "sample",
+            "-n",
+            "20000",
+            "--density",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let right = read_xy(&out).iter().filter(|(x, _)| *x >= 0.5).count();
+        assert_eq!(right > 0, expect, "grey {grey}: {right} points on the right half");
+    }
+    // A zero density: an empty point file, said so, exit 0.
+    let out = path("zero.csv");
+    let o = trihex(&["sample", "-n", "1000", "--density-fn", "constant:0", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("0 samples"), "{}", stderr(&o));
+    assert!(read_xy(&out).is_empty());
+    // A window: N points inside it.
+    let out = path("win.csv");
+    let o = trihex(&[
+        "sample",
+        "-n",
+        "5000",
+        "--density-fn",
+        "julia",
+        "--window",
+        "0.4",
+        "0.4",
+        "0.2",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let pts = read_xy(&out);
+    assert!(pts.iter().all(|&(x, y)| (0.4..=0.6).contains(&x) && (0.4..=0.6).contains(&y)));
+    assert!((pts.len() as f64 / 5000.0 - 1.0).abs() <= 0.02, "{} points in the window", pts.len());
+}
+
+#[test]
+fn bad_density_inputs_are_refused_without_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.csv");
+    let o = out.to_str().unwrap();
+    let empty = dir.path().join("empty.png");
+    std::fs::write(&empty, b"").unwrap();
+    let corrupt = dir.path().join("corrupt.png");
+    std::fs::write(&corrupt, b"\x89PNG\r\n\x1a\nnot really").unwrap();
+    let camera = trihex_tests::workspace_root().join("resources/images/camera.png");
+    for (what, args) in [
+        ("missing image", vec!["--density", "/nonexistent/x.png"]),
+        ("empty image", vec!["--density", empty.to_str().unwrap()]),
+        ("corrupt image", vec!["--density", corrupt.to_str().unwrap()]),
+        ("bad gamma", vec!["--density", camera.to_str().unwrap(), "--gamma", "-1"]),
+        ("NaN sigma", vec!["--density-fn", "gaussian:0.5,0.5,nan"]),
+        ("unknown function", vec!["--density-fn", "mandelbrot"]),
+        ("negative window", vec!["--density-fn", "ramp", "--window", "0", "0", "-1"]),
+        ("window outside", vec!["--density-fn", "ramp", "--window", "3", "3", "1"]),
+    ] {
+        let mut a = vec!["sample", "-n", "1000", "-o", o];
+        a.extend(args);
+        assert_refused(&trihex(&a), what);
+        assert!(!out.exists(), "{what}: output written");
+    }
+    for n in ["0", "1000000000000"] {
+        let r = trihex(&["sample", "-n", n, "--density-fn", "ramp", "-o", o]);
+        assert_refused(&r, n);
+        assert!(!out.exists());
+    }
+    let r = trihex(&["sample", "-n", "1000", "--density-fn", "ramp", "-o", "/nonexistent-dir/x.csv"]);
+    assert_refused(&r, "unwritable output");
 }

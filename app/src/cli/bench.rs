@@ -1,0 +1,272 @@
+//! `trihex bench`: time against error (METRICS.md §5). Each method samples each density to
+//! each N; wall times (median of several runs, one thread and all threads), throughput, and
+//! ratios against the i.i.d. baseline measured in the same run, beside the errors of §1
+//! (uniform) and §4 (images). Also the one-time density builds and the large sparse case.
+//!
+//! - [`timing`]: medians of repeated runs in a rayon pool of a given size.
+//! - [`cases`]: the densities (uniform, image files, the sparse page and its dense twin).
+//! - [`measure`]: one (method, density, N) measurement with its errors.
+//! - [`report`]: rows, text tables, CSV and JSON.
+
+mod cases;
+mod measure;
+mod report;
+mod timing;
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use trihex::density::{DensityGrid, Procedural};
+use trihex::sampling::{CentroidOffsets, Sampler};
+
+use super::output::MAX_POINTS;
+use super::tiling_args::TilingArgs;
+use cases::ImageCase;
+use measure::{Bench, Errors, Method, Target};
+use report::{Report, Row, SparseReport, add_iid_ratios};
+
+/// Default sizes of the uniform square.
+const UNIFORM_SIZES: [usize; 5] = [1_000, 10_000, 100_000, 1_000_000, 10_000_000];
+/// Default sizes of the images.
+const IMAGE_SIZES: [usize; 3] = [10_000, 100_000, 1_000_000];
+/// Sizes of `--quick`, for every density.
+const QUICK_SIZES: [usize; 3] = [1_000, 10_000, 100_000];
+/// Default timed runs per median (3 with `--quick`).
+const REPS: u32 = 5;
+/// Timed runs per median with `--quick`.
+const QUICK_REPS: u32 = 3;
+
+/// The large sparse case: a `sparse_side`² page, white except for a corner block covering
+/// [`SPARSE_FRACTION`] of it that holds the image; against the image upscaled to
+/// `dense_side`²; both sampled to `n`.
+#[derive(Clone, Copy, Debug)]
+struct SparseCase {
+    sparse_side: usize,
+    dense_side: usize,
+    n: usize,
+}
+
+/// Fraction of the sparse page the image covers.
+const SPARSE_FRACTION: f64 = 0.05;
+/// The sparse case of the full run.
+const SPARSE: SparseCase = SparseCase { sparse_side: 16_384, dense_side: 2048, n: 1_000_000 };
+/// The sparse case of `--quick`.
+const QUICK_SPARSE: SparseCase = SparseCase { sparse_side: 4096, dense_side: 512, n: 100_000 };
+
+/// Arguments of `trihex bench`.
+#[derive(clap::Args, Debug)]
+#[command(after_long_help = "\
+Methods: trihex-childpoint and trihex-parentmean (the tile sampler, --lut none, reusing its \
+buffers), iid (independent samples of the density, alias method) and jitter (stratified jitter \
+of the density); the baselines allocate their output and build their tables on every call (the \
+iid setup is reported with the builds).
+
+Errors: density error relL2 on a 32×32 cell grid and its ratio to the i.i.d. floor for image \
+densities (METRICS.md §4); P_low and mean anisotropy (dB) in the central window [0.25, 0.75)² \
+for the uniform square (METRICS.md §1), only up to N = 10⁵: the spectrum of a 10⁶ or 10⁷ set \
+is too slow for a benchmark, so those cells stay empty.
+
+Large sparse case: a 16384² page, white except for a corner block of 5 % of its area holding the \
+first image named camera (else the first image), against that image upscaled to 2048², both to \
+10⁶ points (--quick: 4096² against 512², to 10⁵). Target: sparse ≤ 2× dense.
+
+Times are medians of --reps runs after one untimed warm-up, with 1 thread and with all threads; \
+compare the ratios against baselines of the same run, absolute times drift on shared machines.")]
+pub struct Args {
+    /// Smoke-test settings: sizes 1e3,1e4,1e5 for every density, 3 runs, and the sparse case
+    /// at 4096² against 512² to 10⁵ (--reps and --sizes still override).
+    #[arg(long)]
+    quick: bool,
+    /// Timed runs per median, 1 to 1000 [default: 5, 3 with --quick].
+    #[arg(long, value_name = "R", value_parser = clap::value_parser!(u32).range(1..=1000))]
+    reps: Option<u32>,
+    /// Point counts N, comma-separated (`1e4` notation accepted), 1 to 10⁸, used for every
+    /// density [default: uniform 1e3,1e4,1e5,1e6,1e7; images 1e4,1e5,1e6].
+    #[arg(long, value_name = "N,…", value_delimiter = ',', value_parser = parse_count)]
+    sizes: Option<Vec<usize>>,
+    /// Image densities (darkness, default mapping): files, or folders whose image files are
+    /// all used, relative to the current folder.
+    #[arg(long, value_name = "PATH", num_args = 1.., default_value = "resources/images")]
+    images: Vec<PathBuf>,
+    /// Skip the large sparse case.
+    #[arg(long)]
+    no_sparse: bool,
+    #[command(flatten)]
+    tiling: TilingArgs,
+    /// Write one row per (method, density, N) to this CSV file.
+    #[arg(long, value_name = "OUT.csv")]
+    csv: Option<PathBuf>,
+    /// Print the whole report as one JSON object instead of the tables.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Parses a point count: an integer, or a number like `1e5` that is one, from 1 to
+/// [`MAX_POINTS`].
+fn parse_count(text: &str) -> Result<usize, String> {
+    let v: f64 = text.trim().parse().map_err(|_| format!("{text:?} is not a number"))?;
+    if !(v.is_finite() && v.fract() == 0.0) {
+        return Err(format!("{text:?} is not a whole number of points"));
+    }
+    if !(1.0..=MAX_POINTS as f64).contains(&v) {
+        return Err(format!("{text}: a size must be 1 to {MAX_POINTS} points"));
+    }
+    Ok(v as usize)
+}
+
+/// Runs `trihex bench`.
+pub fn run(args: &Args) -> Result<()> {
+    let reps = args.reps.unwrap_or(if args.quick { QUICK_REPS } else { REPS }) as usize;
+    let (uniform_sizes, image_sizes) = match (&args.sizes, args.quick) {
+        (Some(s), _) => (sorted(s), sorted(s)),
+        (None, true) => (QUICK_SIZES.to_vec(), QUICK_SIZES.to_vec()),
+        (None, false) => (UNIFORM_SIZES.to_vec(), IMAGE_SIZES.to_vec()),
+    };
+    let sparse_case = if args.quick { QUICK_SPARSE } else { SPARSE };
+    let files = cases::image_files(&args.images)?;
+    let key = args.tiling.key()?;
+    let library = args.tiling.library()?;
+    let bench = Bench {
+        sampler: Sampler::new(library).context("sampler")?,
+        offsets: CentroidOffsets::new(library),
+        reps,
+        threads: timing::all_threads(),
+    };
+    let progress = std::io::stderr().is_terminal() && !args.json;
+    let load_before = timing::load_average();
+    let mut rows = Vec::new();
+
+    let uniform = Procedural::Constant(1.0);
+    let unit_grid = DensityGrid::new(1, 1, vec![1.0])?;
+    let target =
+        Target { name: "uniform", density: &uniform, grid: Some(&unit_grid), errors: Errors::Spectrum };
+    for &n in &uniform_sizes {
+        rows.extend(group(&bench, &Method::ALL, &target, n, progress)?);
+    }
+
+    let mut builds = Vec::new();
+    let mut images: Vec<ImageCase> = Vec::new();
+    for path in &files {
+        let mut case = cases::load_image(path, reps)?;
+        if let Some(grid) = &case.grid {
+            case.build.iid_setup_ms = Some(measure::iid_setup_ms(grid, reps)?);
+        }
+        let target = Target {
+            name: &case.name,
+            density: &case.density,
+            grid: case.grid.as_ref(),
+            errors: Errors::Cells,
+        };
+        for &n in &image_sizes {
+            rows.extend(group(&bench, &Method::ALL, &target, n, progress)?);
+        }
+        builds.push(case.build.clone());
+        images.push(case);
+    }
+
+    let source = images.iter().find(|c| c.name == "camera").or(images.first());
+    let sparse = match source {
+        Some(src) if !args.no_sparse => {
+            let (report, dense_build, sparse_build, mut sparse_rows) =
+                sparse_versus_dense(&bench, src, sparse_case, progress)?;
+            builds.extend([dense_build, sparse_build]);
+            rows.append(&mut sparse_rows);
+            Some(report)
+        }
+        _ => None,
+    };
+    drop(images);
+
+    let load_average = [load_before, timing::load_average()];
+    let report =
+        Report { library: key.to_string(), threads: bench.threads, reps, load_average, rows, builds, sparse };
+    if let Some(path) = &args.csv {
+        report.write_csv(path)?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print!("{}", report.text());
+    }
+    Ok(())
+}
+
+/// The sizes sorted, without repeats.
+fn sorted(sizes: &[usize]) -> Vec<usize> {
+    let mut s = sizes.to_vec();
+    s.sort_unstable();
+    s.dedup();
+    s
+}
+
+/// The rows of `methods` on `target` at `n`, with their ratios to the group's iid row.
+fn group<D: trihex::density::Density + ?Sized>(
+    bench: &Bench<'_>,
+    methods: &[Method],
+    target: &Target<'_, D>,
+    n: usize,
+    progress: bool,
+) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    for &method in methods {
+        if progress {
+            eprintln!("bench: {} on {}, N = {n}", method.name(), target.name);
+        }
+        rows.extend(bench.row(method, target, n)?);
+    }
+    add_iid_ratios(&mut rows);
+    Ok(rows)
+}
+
+/// The large sparse case (see [`SparseCase`]) built from `src`: the tile-sampler rows of the
+/// dense and the sparse density, their builds, and the comparison. One big density is held
+/// at a time.
+fn sparse_versus_dense(
+    bench: &Bench<'_>,
+    src: &ImageCase,
+    case: SparseCase,
+    progress: bool,
+) -> Result<(SparseReport, cases::Build, cases::Build, Vec<Row>)> {
+    let timed = |name: String, side: usize, values: Vec<f32>| -> Result<(cases::Build, Vec<Row>)> {
+        if progress {
+            eprintln!("bench: building {name}");
+        }
+        let built = cases::built(name, side, side, values, bench.reps, false)?;
+        let target = Target { name: &built.name, density: &built.density, grid: None, errors: Errors::None };
+        let rows = group(bench, &Method::TRIHEX, &target, case.n, progress)?;
+        Ok((built.build, rows))
+    };
+    let (dense_build, dense_rows) = timed(
+        format!("{}-{}", src.name, case.dense_side),
+        case.dense_side,
+        cases::upscaled(&src.density, case.dense_side),
+    )?;
+    let (sparse_build, sparse_rows) = timed(
+        format!("sparse-{}", case.sparse_side),
+        case.sparse_side,
+        cases::sparse(&src.density, case.sparse_side, SPARSE_FRACTION),
+    )?;
+    let method = Method::TrihexChildPoint.name();
+    let pick =
+        |rows: &[Row]| rows.iter().find(|r| r.method == method).cloned().context("no trihex-childpoint row");
+    let report =
+        SparseReport::new(method, &pick(&sparse_rows)?, &pick(&dense_rows)?, sparse_build.nonzero_fraction);
+    let rows = dense_rows.into_iter().chain(sparse_rows).collect();
+    Ok((report, dense_build, sparse_build, rows))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_parse_in_either_notation_within_the_limits() {
+        assert_eq!(parse_count("1e4"), Ok(10_000));
+        assert_eq!(parse_count("2500"), Ok(2500));
+        assert_eq!(parse_count("1e8"), Ok(100_000_000));
+        for bad in ["0", "2e8", "1.5", "-3", "x", "inf", ""] {
+            assert!(parse_count(bad).is_err(), "{bad:?} accepted");
+        }
+    }
+}
