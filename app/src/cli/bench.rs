@@ -3,9 +3,9 @@
 //! ratios against the i.i.d. baseline measured in the same run, beside the errors of §1
 //! (uniform) and §4 (images). Also the one-time density builds and the large sparse case.
 //!
-//! - [`timing`]: medians of repeated runs in a rayon pool of a given size.
+//! - [`timing`]: the thread pools, single timed runs, medians, the load average.
 //! - [`cases`]: the densities (uniform, image files, the sparse page and its dense twin).
-//! - [`measure`]: one (method, density, N) measurement with its errors.
+//! - [`measure`]: (method, density, N) cases, timed interleaved, and their errors.
 //! - [`report`]: rows, text tables, CSV and JSON.
 
 mod cases;
@@ -23,7 +23,7 @@ use trihex::sampling::{CentroidOffsets, Sampler};
 use super::output::MAX_POINTS;
 use super::tiling_args::TilingArgs;
 use cases::ImageCase;
-use measure::{Bench, Errors, Method, Target};
+use measure::{Bench, Case, Errors, Method, Target};
 use report::{Report, Row, SparseReport, add_iid_ratios};
 
 /// Default sizes of the uniform square.
@@ -71,8 +71,10 @@ Large sparse case: a 16384² page, white except for a corner block of 5 % of its
 first image named camera (else the first image), against that image upscaled to 2048², both to \
 10⁶ points (--quick: 4096² against 512², to 10⁵). Target: sparse ≤ 2× dense.
 
-Times are medians of --reps runs after one untimed warm-up, with 1 thread and with all threads; \
-compare the ratios against baselines of the same run, absolute times drift on shared machines.")]
+Times are medians of --reps runs after one untimed warm-up, with 1 thread and with all threads. \
+The methods of one density and N (and the sparse and dense densities) run interleaved, round by \
+round, so a busy spell of the machine hits them alike: compare the ratios against the baselines of \
+the same run; absolute times drift on shared machines (the load average is reported).")]
 pub struct Args {
     /// Smoke-test settings: sizes 1e3,1e4,1e5 for every density, 3 runs, and the sparse case
     /// at 4096² against 512² to 10⁵ (--reps and --sizes still override).
@@ -130,8 +132,8 @@ pub fn run(args: &Args) -> Result<()> {
     let bench = Bench {
         sampler: Sampler::new(library).context("sampler")?,
         offsets: CentroidOffsets::new(library),
+        pools: timing::pools()?,
         reps,
-        threads: timing::all_threads(),
     };
     let progress = std::io::stderr().is_terminal() && !args.json;
     let load_before = timing::load_average();
@@ -142,7 +144,7 @@ pub fn run(args: &Args) -> Result<()> {
     let target =
         Target { name: "uniform", density: &uniform, grid: Some(&unit_grid), errors: Errors::Spectrum };
     for &n in &uniform_sizes {
-        rows.extend(group(&bench, &Method::ALL, &target, n, progress)?);
+        rows.extend(group(&bench, &[&target], &Method::ALL, n, progress)?);
     }
 
     let mut builds = Vec::new();
@@ -150,7 +152,7 @@ pub fn run(args: &Args) -> Result<()> {
     for path in &files {
         let mut case = cases::load_image(path, reps)?;
         if let Some(grid) = &case.grid {
-            case.build.iid_setup_ms = Some(measure::iid_setup_ms(grid, reps)?);
+            case.build.iid_setup_ms = Some(measure::iid_setup_ms(grid, &bench.pools[0].pool, reps)?);
         }
         let target = Target {
             name: &case.name,
@@ -159,7 +161,7 @@ pub fn run(args: &Args) -> Result<()> {
             errors: Errors::Cells,
         };
         for &n in &image_sizes {
-            rows.extend(group(&bench, &Method::ALL, &target, n, progress)?);
+            rows.extend(group(&bench, &[&target], &Method::ALL, n, progress)?);
         }
         builds.push(case.build.clone());
         images.push(case);
@@ -179,8 +181,15 @@ pub fn run(args: &Args) -> Result<()> {
     drop(images);
 
     let load_average = [load_before, timing::load_average()];
-    let report =
-        Report { library: key.to_string(), threads: bench.threads, reps, load_average, rows, builds, sparse };
+    let report = Report {
+        library: key.to_string(),
+        threads: bench.threads(),
+        reps,
+        load_average,
+        rows,
+        builds,
+        sparse,
+    };
     if let Some(path) = &args.csv {
         report.write_csv(path)?;
     }
@@ -200,60 +209,66 @@ fn sorted(sizes: &[usize]) -> Vec<usize> {
     s
 }
 
-/// The rows of `methods` on `target` at `n`, with their ratios to the group's iid row.
+/// The rows of `methods` on each of `targets` at `n`, measured together (interleaved, see
+/// [`Bench::rows`]), each target's rows with their ratios to its iid row.
 fn group<D: trihex::density::Density + ?Sized>(
     bench: &Bench<'_>,
+    targets: &[&Target<'_, D>],
     methods: &[Method],
-    target: &Target<'_, D>,
     n: usize,
     progress: bool,
 ) -> Result<Vec<Row>> {
-    let mut rows = Vec::new();
-    for &method in methods {
-        if progress {
-            eprintln!("bench: {} on {}, N = {n}", method.name(), target.name);
-        }
-        rows.extend(bench.row(method, target, n)?);
+    let mut cases: Vec<Case<'_, D>> =
+        targets.iter().flat_map(|&t| methods.iter().filter_map(move |&m| Case::new(m, t, n))).collect();
+    let mut rows = bench.rows(&mut cases, progress)?;
+    for t in targets {
+        let start = rows.iter().position(|r| r.density == t.name).unwrap_or(rows.len());
+        let end = rows[start..].iter().position(|r| r.density != t.name).map_or(rows.len(), |e| start + e);
+        add_iid_ratios(&mut rows[start..end]);
     }
-    add_iid_ratios(&mut rows);
     Ok(rows)
 }
 
 /// The large sparse case (see [`SparseCase`]) built from `src`: the tile-sampler rows of the
-/// dense and the sparse density, their builds, and the comparison. One big density is held
-/// at a time.
+/// dense and the sparse density, measured together, their builds, and the comparison.
 fn sparse_versus_dense(
     bench: &Bench<'_>,
     src: &ImageCase,
     case: SparseCase,
     progress: bool,
 ) -> Result<(SparseReport, cases::Build, cases::Build, Vec<Row>)> {
-    let timed = |name: String, side: usize, values: Vec<f32>| -> Result<(cases::Build, Vec<Row>)> {
+    let build = |name: String, side: usize, values: Vec<f32>| {
         if progress {
             eprintln!("bench: building {name}");
         }
-        let built = cases::built(name, side, side, values, bench.reps, false)?;
-        let target = Target { name: &built.name, density: &built.density, grid: None, errors: Errors::None };
-        let rows = group(bench, &Method::TRIHEX, &target, case.n, progress)?;
-        Ok((built.build, rows))
+        cases::built(name, side, side, values, bench.reps, false)
     };
-    let (dense_build, dense_rows) = timed(
-        format!("{}-{}", src.name, case.dense_side),
-        case.dense_side,
-        cases::upscaled(&src.density, case.dense_side),
+    let dense_side = case.dense_side;
+    let dense =
+        build(format!("{}-{dense_side}", src.name), dense_side, cases::upscaled(&src.density, dense_side))?;
+    let sparse_side = case.sparse_side;
+    let sparse = build(
+        format!("sparse-{sparse_side}"),
+        sparse_side,
+        cases::sparse(&src.density, sparse_side, SPARSE_FRACTION),
     )?;
-    let (sparse_build, sparse_rows) = timed(
-        format!("sparse-{}", case.sparse_side),
-        case.sparse_side,
-        cases::sparse(&src.density, case.sparse_side, SPARSE_FRACTION),
-    )?;
+    let (dense_target, sparse_target) = (timing_only(&dense), timing_only(&sparse));
+    let rows = group(bench, &[&dense_target, &sparse_target], &Method::TRIHEX, case.n, progress)?;
     let method = Method::TrihexChildPoint.name();
-    let pick =
-        |rows: &[Row]| rows.iter().find(|r| r.method == method).cloned().context("no trihex-childpoint row");
+    let pick = |name: &str| {
+        rows.iter()
+            .find(|r| r.method == method && r.density == name)
+            .cloned()
+            .context("no trihex-childpoint row")
+    };
     let report =
-        SparseReport::new(method, &pick(&sparse_rows)?, &pick(&dense_rows)?, sparse_build.nonzero_fraction);
-    let rows = dense_rows.into_iter().chain(sparse_rows).collect();
-    Ok((report, dense_build, sparse_build, rows))
+        SparseReport::new(method, &pick(&sparse.name)?, &pick(&dense.name)?, sparse.build.nonzero_fraction);
+    Ok((report, dense.build, sparse.build, rows))
+}
+
+/// The target of `case` without baselines or errors.
+fn timing_only(case: &ImageCase) -> Target<'_, trihex::density::ImageDensity> {
+    Target { name: &case.name, density: &case.density, grid: None, errors: Errors::None }
 }
 
 #[cfg(test)]

@@ -63,9 +63,14 @@ pub struct Args {
     mapping: MappingArgs,
     #[command(flatten)]
     tiling: TilingArgs,
-    /// Page size: A0–A6 (portrait), Letter, Legal or WIDTHxHEIGHTmm (e.g. 300x200mm).
+    /// Page size: A0–A6, Letter, Legal (turned to the image's orientation, see
+    /// --orientation) or WIDTHxHEIGHTmm (e.g. 300x200mm, as given).
     #[arg(long, value_name = "SIZE", default_value = "A4")]
     page: String,
+    /// Orientation of a named page size: `auto` turns it to the image's (landscape for a
+    /// wide image), `portrait` or `landscape` force it. A WIDTHxHEIGHTmm page is used as given.
+    #[arg(long, value_enum, default_value_t = Orientation::Auto)]
+    orientation: Orientation,
     /// Margin on every side of the page (mm); the image is fitted, centred, inside it.
     #[arg(long, value_name = "MM", default_value_t = 10.0)]
     margin: f64,
@@ -120,6 +125,32 @@ fn load_source(path: &Path, mapping: &MappingArgs) -> Result<Source> {
     Ok(Source { density: load_image(path, mapping)?, name: path.display().to_string() })
 }
 
+/// The orientation of a named page.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Orientation {
+    /// The image's orientation.
+    Auto,
+    /// Taller than wide.
+    Portrait,
+    /// Wider than tall.
+    Landscape,
+}
+
+/// `page` (parsed from `text`) turned as `orientation` asks; sizes given in mm stay as given.
+fn orient(page: Page, text: &str, orientation: Orientation, domain: Domain) -> Page {
+    if text.trim().to_ascii_lowercase().ends_with("mm") {
+        return page;
+    }
+    let landscape = match orientation {
+        Orientation::Auto => domain.width > domain.height,
+        Orientation::Portrait => false,
+        Orientation::Landscape => true,
+    };
+    let (short, long) = (page.width_mm.min(page.height_mm), page.width_mm.max(page.height_mm));
+    let (width_mm, height_mm) = if landscape { (long, short) } else { (short, long) };
+    Page { width_mm, height_mm, ..page }
+}
+
 /// Runs `trihex stipple`.
 pub fn run(args: &Args) -> Result<()> {
     // 1. Every flag and output, before any costly work.
@@ -154,6 +185,7 @@ pub fn run(args: &Args) -> Result<()> {
     let sampling =
         sampler.sample(&source.density, &CentroidOffsets::new(lib), &request).context("sampling")?;
     let domain = source.density.domain();
+    let page = orient(page, &args.page, args.orientation, domain);
     let fit = PageFit::new(domain, &page)?;
     let points: Vec<DVec2> = sampling.samples.iter().map(|s| s.position).collect();
     let radii = dot_size.radii(&sampling, &source.density, fit.mm_per_unit());

@@ -40,8 +40,9 @@
 //!
 //! A sequential pre-pass expands the tree breadth-wise (in rank order) into at least
 //! [`TASKS`] subtrees, a number that does not depend on the thread count; rayon walks the
-//! subtrees and their samples are concatenated in task order. The output is therefore the
-//! depth-first order of the whole tree, identical for every thread count.
+//! subtrees and their samples are concatenated in task order (on one thread the tasks are
+//! walked in order straight into the output). The output is therefore the depth-first order
+//! of the whole tree, identical for every thread count.
 //!
 //! # Cost
 //!
@@ -467,6 +468,15 @@ impl<'a> Sampler<'a> {
         }
         self.split(&ctx, &mut tasks, &mut stats)?;
         stats.tasks = tasks.len() as u64;
+        if rayon::current_num_threads() == 1 {
+            // One thread: the same depth-first order, written in place (no concatenation).
+            for &e in &tasks {
+                let mut s = SampleStats::default();
+                self.walk(&ctx, e, &mut buffers.samples, &mut s)?;
+                stats.add(&s);
+            }
+            return Ok(stats);
+        }
         if buffers.parts.len() < tasks.len() {
             buffers.parts.resize_with(tasks.len(), Vec::new);
         }

@@ -223,13 +223,19 @@ fn svg_pages_have_mm_sizes_a_layer_metadata_and_about_n_dots() {
     let p = |n: &str| dir.path().join(n);
     // Darker to the left: density 1 − x/200.
     let ramp = write_image(&p("ramp.png"), |x, _| (x * 255 / 199) as u8);
-    for (image, n, page, size) in [
-        (ramp.clone(), 10_000, "A4", ("210mm", "297mm", "0 0 210 297")),
-        (PathBuf::from("default"), 20_000, "300x200mm", ("300mm", "200mm", "0 0 300 200")),
+    // The 200×100 ramp is wide: a named page turns to landscape unless told otherwise.
+    for (image, n, page, orientation, size) in [
+        (ramp.clone(), 10_000, "A4", "portrait", ("210mm", "297mm", "0 0 210 297")),
+        (ramp.clone(), 10_000, "A4", "auto", ("297mm", "210mm", "0 0 297 210")),
+        (PathBuf::from("default"), 20_000, "300x200mm", "portrait", ("300mm", "200mm", "0 0 300 200")),
     ] {
         let out = p("page.svg");
         let n_text = n.to_string();
-        let o = stipple(&image, &out, &["-n", &n_text, "--page", page, "--seed", "5"]);
+        let o = stipple(
+            &image,
+            &out,
+            &["-n", &n_text, "--page", page, "--orientation", orientation, "--seed", "5"],
+        );
         let line = ok(&o, page);
         let elements = read_svg(&out);
         let svg = &elements[0];
@@ -258,8 +264,9 @@ fn svg_pages_have_mm_sizes_a_layer_metadata_and_about_n_dots() {
             assert!(text.contains(key), "{page}: metadata lacks {key:?}");
         }
         if image == ramp {
-            // A4 portrait, 1 × 0.5 domain: x ∈ [10, 200] mm. Darker left: more dots there.
-            let left = circles.iter().filter(|c| c.num("cx") < 105.0).count() as f64;
+            // 1 × 0.5 domain centred on the page: the middle is x = pw/2. Darker left: more
+            // dots there.
+            let left = circles.iter().filter(|c| c.num("cx") < pw / 2.0).count() as f64;
             let right = circles.len() as f64 - left;
             // ∫ of 1 − x over the halves: 3/8 and 1/8, a ratio of 3.
             assert!((left / right - 3.0).abs() < 0.3, "left {left} right {right}");
@@ -355,6 +362,8 @@ fn png_and_csv_follow_the_page() {
             p("h.png").to_str().unwrap(),
             "--dpi",
             "50",
+            "--orientation",
+            "portrait",
             "--csv",
             p("h.csv").to_str().unwrap(),
         ],

@@ -169,7 +169,7 @@ pub fn built(
         width,
         height,
         runs,
-        build_ms: median(&mut ms),
+        build_ms: median(&ms),
         mip_mib: density.mip().memory_bytes() as f64 / f64::from(1u32 << 20),
         nonzero_fraction: nonzero,
         iid_setup_ms: None,

@@ -1,9 +1,10 @@
-//! One measurement of `trihex bench`: a method sampling a density to N points, timed with one
-//! thread and with all threads, and the errors of its output (METRICS.md §1, §4, §5).
+//! The measurements of `trihex bench`: [`Case`]s (a method sampling a density to N points),
+//! timed together with one thread and with all threads, and the errors of their output
+//! (METRICS.md §1, §4, §5).
 
 use anyhow::{Context, Result};
 use trihex::DVec2;
-use trihex::baseline::{density_iid, density_jittered};
+use trihex::baseline::{DensitySampleError, density_iid, density_jittered};
 use trihex::density::{Density, DensityGrid};
 use trihex::metrics::cell_error;
 use trihex::sampling::{Amount, CentroidOffsets, Request, SampleBuffers, Sampler, Threshold};
@@ -13,7 +14,7 @@ use trihex::spectrum::{
 };
 
 use super::report::Row;
-use super::timing::{Timing, time_in_pool};
+use super::timing::{Pool, Timing, median, timed};
 use crate::cli::input::Window;
 
 /// The seed of every sampler and baseline (one realization; timing does not depend on it).
@@ -96,89 +97,168 @@ pub struct Target<'a, D: ?Sized> {
     pub errors: Errors,
 }
 
-/// What every measurement shares: the sampler, its offset table, the run counts.
+/// One (method, density, N) to measure, with the memory it reuses across runs.
+pub struct Case<'a, D: ?Sized> {
+    method: Method,
+    target: &'a Target<'a, D>,
+    n: usize,
+    state: State<'a>,
+}
+
+/// What a [`Case`] runs and keeps.
+enum State<'a> {
+    /// The tile sampler: its request and reused buffers.
+    Tile(Request, SampleBuffers),
+    /// A baseline on its grid, and its last output.
+    Baseline(
+        fn(&DensityGrid, usize, u64) -> Result<Vec<DVec2>, DensitySampleError>,
+        &'a DensityGrid,
+        Vec<DVec2>,
+    ),
+}
+
+impl<'a, D: Density + ?Sized> Case<'a, D> {
+    /// `method` on `target` at `n` points; `None` when the method needs a grid the target
+    /// does not have.
+    pub fn new(method: Method, target: &'a Target<'a, D>, n: usize) -> Option<Case<'a, D>> {
+        let state = match (method.threshold(), target.grid) {
+            (Some(threshold), _) => State::Tile(
+                Request { amount: Amount::Count(n), region: None, threshold, seed: SEED },
+                SampleBuffers::default(),
+            ),
+            (None, Some(grid)) => {
+                let sample = if method == Method::Iid { density_iid } else { density_jittered };
+                State::Baseline(sample, grid, Vec::new())
+            }
+            (None, None) => return None,
+        };
+        Some(Case { method, target, n, state })
+    }
+
+    /// Frees what the last run returned (not timed: the baselines allocate their output).
+    fn reset(&mut self) {
+        if let State::Baseline(_, _, out) = &mut self.state {
+            *out = Vec::new();
+        }
+    }
+
+    /// One run in `pool`; the number of points it produced.
+    fn run(&mut self, bench: &Bench<'_>, pool: &rayon::ThreadPool) -> Result<usize> {
+        let density = self.target.density;
+        match &mut self.state {
+            State::Tile(request, buffers) => {
+                pool.install(|| bench.sampler.sample_into(density, &bench.offsets, request, buffers))?;
+                Ok(buffers.samples.len())
+            }
+            State::Baseline(sample, grid, out) => {
+                let n = self.n;
+                *out = pool.install(|| sample(grid, n, SEED))?;
+                Ok(out.len())
+            }
+        }
+    }
+
+    /// The points of the last run, in the density's domain units.
+    fn points(&self) -> Vec<DVec2> {
+        match &self.state {
+            State::Tile(_, buffers) => buffers.samples.iter().map(|s| s.position).collect(),
+            State::Baseline(_, _, out) => out.clone(),
+        }
+    }
+
+    fn label(&self) -> String {
+        format!("{} on {} to N = {}", self.method.name(), self.target.name, self.n)
+    }
+}
+
+/// What every measurement shares: the sampler, its offset table, the pools, the run count.
 pub struct Bench<'a> {
     /// The tile sampler of the library under test.
     pub sampler: Sampler<'a>,
     /// Tile centroids, no optimized offsets (`--lut none`).
     pub offsets: CentroidOffsets,
-    /// Timed runs per measurement.
+    /// The pools: 1 thread first, then all threads (if more than 1).
+    pub pools: Vec<Pool>,
+    /// Timed runs per median.
     pub reps: usize,
-    /// Threads of the "all threads" pool.
-    pub threads: usize,
 }
 
 impl Bench<'_> {
-    /// Measures `method` on `target` at `n` points: times with one thread and with all,
-    /// then the errors of the output (of the last run, seed [`SEED`]). `None` when the
-    /// method needs a grid the target does not have.
-    pub fn row<D: Density + ?Sized>(
-        &self,
-        method: Method,
-        target: &Target<'_, D>,
-        n: usize,
-    ) -> Result<Option<Row>> {
-        if method.threshold().is_none() && target.grid.is_none() {
-            return Ok(None);
+    /// Threads of the "all threads" pool.
+    pub fn threads(&self) -> usize {
+        self.pools.last().map_or(1, |p| p.threads)
+    }
+
+    /// Measures `cases` together: one untimed warm-up run of each in each pool, then `reps`
+    /// rounds that run every case once in every pool, so load changes on a shared machine
+    /// hit all cases alike and the ratios between them stay meaningful. Then the errors of
+    /// each case's output (seed [`SEED`]). `progress` labels each case on stderr.
+    pub fn rows<D: Density + ?Sized>(&self, cases: &mut [Case<'_, D>], progress: bool) -> Result<Vec<Row>> {
+        for case in cases.iter_mut() {
+            if progress {
+                eprintln!("bench: {}", case.label());
+            }
+            for p in &self.pools {
+                case.reset();
+                case.run(self, &p.pool).with_context(|| case.label())?;
+            }
         }
-        let what = || format!("{} on {} to N = {n}", method.name(), target.name);
-        let (one, _) = self.time(method, target, n, 1).with_context(what)?;
-        let (all, points) = if self.threads > 1 {
-            self.time(method, target, n, self.threads).with_context(what)?
-        } else {
-            self.time(method, target, n, 1).with_context(what)?
-        };
-        let mut row = Row::new(method.name(), target.name, n, one, all);
-        match target.errors {
+        let mut ms = vec![vec![Vec::with_capacity(self.reps); self.pools.len()]; cases.len()];
+        let mut points = vec![0; cases.len()];
+        for _ in 0..self.reps {
+            for (i, case) in cases.iter_mut().enumerate() {
+                for (j, p) in self.pools.iter().enumerate() {
+                    case.reset();
+                    let (t, count) = timed(|| case.run(self, &p.pool)).with_context(|| case.label())?;
+                    ms[i][j].push(t);
+                    points[i] = count;
+                }
+            }
+        }
+        cases
+            .iter()
+            .zip(ms)
+            .zip(points)
+            .map(|((case, ms), points)| {
+                let timing = |j: usize| Timing { median_ms: median(&ms[j]), points };
+                let mut row =
+                    Row::new(case.method.name(), case.target.name, case.n, timing(0), timing(ms.len() - 1));
+                case.fill_errors(&mut row).with_context(|| case.label())?;
+                Ok(row)
+            })
+            .collect()
+    }
+}
+
+impl<D: Density + ?Sized> Case<'_, D> {
+    /// The error columns of the target's kind, from the last run's points.
+    fn fill_errors(&self, row: &mut Row) -> Result<()> {
+        match self.target.errors {
             Errors::Cells => {
-                if let (Some(grid), false) = (target.grid, points.is_empty()) {
-                    let e = cell_error(&points, grid).with_context(what)?;
+                let points = self.points();
+                if let (Some(grid), false) = (self.target.grid, points.is_empty()) {
+                    let e = cell_error(&points, grid)?;
                     row.rel_l2 = Some(e.rel_l2);
                     row.error_ratio = Some(e.ratio);
                 }
             }
-            Errors::Spectrum if n <= SPECTRUM_MAX_N => {
-                let (p_low, aniso) = window_spectrum(&points);
-                row.p_low = p_low;
-                row.aniso_mean_db = aniso;
+            Errors::Spectrum if self.n <= SPECTRUM_MAX_N => {
+                (row.p_low, row.aniso_mean_db) = window_spectrum(&self.points());
             }
             Errors::Spectrum | Errors::None => {}
         }
-        Ok(Some(row))
-    }
-
-    /// Median time of `method` in a pool of `threads`, and the points of its last run.
-    fn time<D: Density + ?Sized>(
-        &self,
-        method: Method,
-        target: &Target<'_, D>,
-        n: usize,
-        threads: usize,
-    ) -> Result<(Timing, Vec<DVec2>)> {
-        match (method.threshold(), target.grid) {
-            (Some(threshold), _) => {
-                let request = Request { amount: Amount::Count(n), region: None, threshold, seed: SEED };
-                let mut buffers = SampleBuffers::default();
-                let (ms, points) = time_in_pool(threads, self.reps, || {
-                    self.sampler.sample_into(target.density, &self.offsets, &request, &mut buffers)?;
-                    Ok(buffers.samples.len())
-                })?;
-                Ok((Timing { median_ms: ms, points }, buffers.samples.iter().map(|s| s.position).collect()))
-            }
-            (None, Some(grid)) => {
-                let sample = if method == Method::Iid { density_iid } else { density_jittered };
-                let (ms, out) = time_in_pool(threads, self.reps, || Ok(sample(grid, n, SEED)?))?;
-                Ok((Timing { median_ms: ms, points: out.len() }, out))
-            }
-            (None, None) => unreachable!("checked by `row`"),
-        }
+        Ok(())
     }
 }
 
 /// The baselines' per-call setup on `grid` (the alias table of [`density_iid`], timed as a
-/// 1-point sampling with one thread), milliseconds.
-pub fn iid_setup_ms(grid: &DensityGrid, reps: usize) -> Result<f64> {
-    Ok(time_in_pool(1, reps, || Ok(density_iid(grid, 1, SEED)?))?.0)
+/// 1-point sampling in `pool`), median over `reps` runs, milliseconds.
+pub fn iid_setup_ms(grid: &DensityGrid, pool: &rayon::ThreadPool, reps: usize) -> Result<f64> {
+    let mut ms = Vec::with_capacity(reps);
+    for _ in 0..reps.max(1) {
+        ms.push(timed(|| Ok(pool.install(|| density_iid(grid, 1, SEED))?))?.0);
+    }
+    Ok(median(&ms))
 }
 
 /// P_low and the mean anisotropy (dB) of `points` (unit square) in [`SPECTRUM_WINDOW`], one

@@ -201,7 +201,8 @@ impl Report {
     pub fn text(&self) -> String {
         let t = self.threads;
         let mut s = format!(
-            "trihex bench: {}, --lut none; medians of {} run(s) after 1 warm-up; 1 and {t} thread(s)\n\
+            "trihex bench: {}, --lut none; medians of {} interleaved run(s) after 1 warm-up; 1 and {t} \
+             thread(s)\n\
              times in ms; /iid: time over the iid baseline's in this run; err/floor: relL2 over the \
              i.i.d. floor (B = 32); P_low, aniso: central window [0.25, 0.75)², N ≤ 10⁵\n",
             self.library, self.reps

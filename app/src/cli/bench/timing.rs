@@ -1,5 +1,5 @@
-//! Wall-clock timing for `trihex bench`: medians of repeated runs inside a rayon pool of a
-//! given size, after one untimed warm-up run (so buffers are allocated and pages faulted in).
+//! Wall-clock timing for `trihex bench`: the thread pools measured with, single timed runs,
+//! medians, and the machine's load (the bench's own noise indicator).
 
 use std::time::Instant;
 
@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 pub struct Timing {
     /// Median wall time of one run, in milliseconds.
     pub median_ms: f64,
-    /// Points the last run produced (the same every run for the seeded methods measured).
+    /// Points a run produced (the same every run: the methods measured are seeded).
     pub points: usize,
 }
 
@@ -21,53 +21,53 @@ impl Timing {
     }
 }
 
-/// The number of threads "all threads" means here: [`std::thread::available_parallelism`]
-/// (1 if it cannot be determined).
-pub fn all_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+/// A rayon pool and its size.
+pub struct Pool {
+    /// Number of threads.
+    pub threads: usize,
+    /// The pool.
+    pub pool: rayon::ThreadPool,
 }
 
-/// The 1-minute load average (Linux `/proc/loadavg`; `None` elsewhere): above the CPU count,
-/// other processes competed for the CPUs and the all-threads times are unreliable.
-pub fn load_average() -> Option<f64> {
-    std::fs::read_to_string("/proc/loadavg").ok()?.split_whitespace().next()?.parse().ok()
+/// The pools every measurement runs in: 1 thread, and all threads
+/// ([`std::thread::available_parallelism`]) when that is more than 1.
+pub fn pools() -> Result<Vec<Pool>> {
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let sizes = if all > 1 { vec![1, all] } else { vec![1] };
+    sizes
+        .into_iter()
+        .map(|threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .with_context(|| format!("cannot start a pool of {threads} thread(s)"))?;
+            Ok(Pool { threads, pool })
+        })
+        .collect()
 }
 
-/// Runs `run` once untimed, then `reps` ≥ 1 times timed, all inside a fresh rayon pool of
-/// `threads` threads. Returns the median wall time in milliseconds and the last run's
-/// output; the previous output is dropped before each timed run starts, so freeing it is
-/// not timed.
-pub fn time_in_pool<T, F>(threads: usize, reps: usize, mut run: F) -> Result<(f64, T)>
-where
-    T: Send,
-    F: FnMut() -> Result<T> + Send,
-{
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .with_context(|| format!("cannot start a pool of {threads} thread(s)"))?;
-    pool.install(|| {
-        let mut last = run()?;
-        let mut ms = Vec::with_capacity(reps);
-        for _ in 0..reps.max(1) {
-            drop(last);
-            let start = Instant::now();
-            let out = run()?;
-            ms.push(start.elapsed().as_secs_f64() * 1e3);
-            last = out;
-        }
-        Ok((median(&mut ms), last))
-    })
+/// Runs `run` once; its wall time in milliseconds and its output.
+pub fn timed<T>(run: impl FnOnce() -> Result<T>) -> Result<(f64, T)> {
+    let start = Instant::now();
+    let out = run()?;
+    Ok((start.elapsed().as_secs_f64() * 1e3, out))
 }
 
 /// The median of `values` (the mean of the middle two for an even count; NaN if empty).
-pub fn median(values: &mut [f64]) -> f64 {
-    if values.is_empty() {
+pub fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    if v.is_empty() {
         return f64::NAN;
     }
-    values.sort_by(f64::total_cmp);
-    let mid = values.len() / 2;
-    if values.len() % 2 == 1 { values[mid] } else { 0.5 * (values[mid - 1] + values[mid]) }
+    v.sort_by(f64::total_cmp);
+    let mid = v.len() / 2;
+    if v.len() % 2 == 1 { v[mid] } else { 0.5 * (v[mid - 1] + v[mid]) }
+}
+
+/// The 1-minute load average (Linux `/proc/loadavg`; `None` elsewhere). Well above 0 before
+/// a run means other processes were competing for the CPUs.
+pub fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg").ok()?.split_whitespace().next()?.parse().ok()
 }
 
 #[cfg(test)]
@@ -76,22 +76,19 @@ mod tests {
 
     #[test]
     fn median_of_odd_and_even_counts() {
-        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
-        assert!(median(&mut []).is_nan());
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(&[]).is_nan());
     }
 
     #[test]
-    fn runs_warm_up_plus_reps_in_a_pool_of_the_given_size() {
-        let mut calls = 0;
-        let (ms, last) = time_in_pool(1, 3, || {
-            calls += 1;
-            assert_eq!(rayon::current_num_threads(), 1);
-            Ok(calls)
-        })
-        .unwrap();
-        assert_eq!(calls, 4);
-        assert_eq!(last, 4);
+    fn pools_start_with_one_thread() {
+        let p = pools().unwrap();
+        assert_eq!(p[0].threads, 1);
+        assert_eq!(p[0].pool.install(rayon::current_num_threads), 1);
+        assert!(p.iter().all(|p| p.pool.current_num_threads() == p.threads));
+        let (ms, out) = timed(|| Ok(7)).unwrap();
+        assert_eq!(out, 7);
         assert!(ms >= 0.0);
     }
 }
