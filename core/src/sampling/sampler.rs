@@ -494,11 +494,19 @@ impl<'a> Sampler<'a> {
         for r in results {
             stats.add(&r?);
         }
+        // Concatenate in parallel: fill to length (in place, in parallel), then copy each part
+        // into its own disjoint slice.
         let total = parts.iter().map(Vec::len).sum();
-        buffers.samples.reserve(total);
+        let blank = Sample { position: DVec2::ZERO, radius: 0.0, level: 0, rank: 0 };
+        buffers.samples.par_extend(rayon::iter::repeat_n(blank, total));
+        let mut rest = &mut buffers.samples[..];
+        let mut slices = Vec::with_capacity(parts.len());
         for p in parts.iter() {
-            buffers.samples.extend_from_slice(p);
+            let (head, tail) = rest.split_at_mut(p.len());
+            slices.push(head);
+            rest = tail;
         }
+        slices.into_par_iter().zip(parts.par_iter()).for_each(|(dst, src)| dst.copy_from_slice(src));
         Ok(stats)
     }
 
