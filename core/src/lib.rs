@@ -24,6 +24,8 @@
 //!   culling, offset tables).
 //! - [`baseline`]: reference samplers (white noise, jitter, dart throwing, lattices) used as
 //!   baselines and in tests.
+//! - [`optimize`]: point-set optimizers on the unit torus (Gaussian blue noise, Lloyd) and the
+//!   periodic neighbour grid they share.
 
 pub mod atomic_write;
 pub mod baseline;
@@ -31,6 +33,7 @@ pub mod density;
 pub mod export;
 pub mod lattice;
 pub mod metrics;
+pub mod optimize;
 pub mod points;
 pub mod sampling;
 pub mod seed;

@@ -358,6 +358,41 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// 8- and 16-bit, grey, RGB and RGBA files decode to the same luminance; transparent
+    /// pixels are white (no density); linear luminance darkens mid-grey.
+    #[test]
+    fn depths_channels_and_alpha_decode_alike() {
+        let dir = tempfile_dir().join("formats");
+        std::fs::create_dir_all(&dir).unwrap();
+        let grey8 = image::GrayImage::from_fn(2, 1, |x, _| image::Luma([if x == 0 { 0 } else { 128 }]));
+        let grey16 = image::ImageBuffer::<image::Luma<u16>, _>::from_fn(2, 1, |x, _| {
+            image::Luma([if x == 0 { 0 } else { 32896 }])
+        });
+        let rgb16 = image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(2, 1, |x, _| {
+            image::Rgb(if x == 0 { [0; 3] } else { [32896; 3] })
+        });
+        let rgba8 = image::RgbaImage::from_fn(3, 1, |x, _| match x {
+            0 => image::Rgba([0, 0, 0, 255]),
+            1 => image::Rgba([128, 128, 128, 255]),
+            _ => image::Rgba([0, 0, 0, 0]),
+        });
+        grey8.save(dir.join("g8.png")).unwrap();
+        grey16.save(dir.join("g16.png")).unwrap();
+        rgb16.save(dir.join("rgb16.png")).unwrap();
+        rgba8.save(dir.join("rgba8.png")).unwrap();
+        for name in ["g8.png", "g16.png", "rgb16.png", "rgba8.png"] {
+            let (w, _, y) = load_luminance(&dir.join(name), Luminance::Srgb, ImageLimits::default()).unwrap();
+            assert!(y[0].abs() < 1e-6, "{name}: black is {}", y[0]);
+            assert!((y[1] - 128.0 / 255.0).abs() < 1e-4, "{name}: grey is {}", y[1]);
+            if w == 3 {
+                assert_eq!(y[2], 1.0, "{name}: a transparent pixel is white");
+            }
+            let (_, _, lin) =
+                load_luminance(&dir.join(name), Luminance::Linear, ImageLimits::default()).unwrap();
+            assert!((lin[1] - 0.2158).abs() < 2e-3, "{name}: linear grey is {}", lin[1]);
+        }
+    }
+
     fn tempfile_dir() -> std::path::PathBuf {
         let dir = std::env::temp_dir().join(format!("trihex-density-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

@@ -25,7 +25,7 @@
 //!     square of T's area (sum pyramid) instead of point samples.
 //!
 //!   Measured (density error ratio, METRICS.md §4, 10⁵ points, mean of 3 roots): camera
-//!   0.291 / 0.312 / 0.386, coffee 0.268 / 0.290 / 0.396 for the three rules: the authors'
+//!   0.288 / 0.312 / 0.386, coffee 0.268 / 0.289 / 0.400 for the three rules: the authors'
 //!   rule is the default.
 //!
 //!   An emitted child sits at c_j + offset(T's key, column, j) ([`OffsetTable`]), the offset

@@ -62,8 +62,8 @@ fn darkness(name: &str) -> crate::density::DensityGrid {
 
 /// Density error (METRICS.md §4, B = 32) at 10⁵ points with centroids alone: every rule meets
 /// the issue's ≤ 0.5 on both test images, and the default rule is the best one on each
-/// (measured: camera 0.291 parent mean, 0.312 child point, 0.386 parent area; coffee 0.268,
-/// 0.290, 0.396). The
+/// (measured: camera 0.288 parent mean, 0.312 child point, 0.386 parent area; coffee 0.268,
+/// 0.289, 0.400). The
 /// control, white noise of the same density, sits near the i.i.d. value 1 and fails 0.5.
 #[test]
 fn density_error_at_1e5_beats_half_the_iid_floor() {
