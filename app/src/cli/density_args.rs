@@ -73,9 +73,7 @@ pub fn load_image(path: &Path, mapping: &MappingArgs) -> Result<ImageDensity> {
         .with_context(|| format!("density image {}", path.display()))
 }
 
-/// Parses and validates a `--density-fn` text.
+/// Parses a `--density-fn` text ([`Procedural::parse`] validates it).
 pub fn procedural(text: &str) -> Result<Procedural> {
-    let p = Procedural::parse(text)?;
-    p.validate()?;
-    Ok(p)
+    Ok(Procedural::parse(text)?)
 }

@@ -25,11 +25,17 @@ pub fn check_point_count(flag: &str, count: usize) -> Result<()> {
 /// (atomically, through a temporary file).
 pub fn write_xy(path: &Path, points: &[DVec2]) -> Result<()> {
     let rows: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
+    write_columns(path, &["x", "y"], &rows)
+}
+
+/// Writes a point file with the named columns (the first two `x`, `y`): binary when the
+/// name ends in `.thp`, else CSV (atomically, through a temporary file).
+pub fn write_columns<const C: usize>(path: &Path, columns: &[&str; C], rows: &[[f64; C]]) -> Result<()> {
     let rows = rows.iter().map(|r| r.as_slice());
     if path.extension().is_some_and(|e| e == "thp") {
-        write_points_binary(path, &["x", "y"], rows)?;
+        write_points_binary(path, columns, rows)?;
     } else {
-        write_points_csv(path, &["x", "y"], rows)?;
+        write_points_csv(path, columns, rows)?;
     }
     Ok(())
 }

@@ -8,12 +8,11 @@ use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 use trihex::DVec2;
 use trihex::density::Procedural;
-use trihex::points::{write_points_binary, write_points_csv};
 use trihex::sampling::{Amount, CentroidOffsets, Request, Sample, Sampler, Threshold};
 use trihex::tiling::{Root, UniformPlan, sample_centroids_with, traverse::Rect};
 
 use super::density_args::{MappingArgs, load_image, procedural};
-use super::output::{check_point_count, write_xy};
+use super::output::{check_point_count, write_columns, write_xy};
 use super::outputs::Outputs;
 use super::tiling_args::TilingArgs;
 
@@ -155,16 +154,9 @@ fn parse_window(v: &[f64]) -> Result<Rect> {
 
 /// Writes adaptive samples: `x,y,radius,level,rank` (binary for `.thp`), atomically.
 fn write_samples(path: &std::path::Path, samples: &[Sample]) -> Result<()> {
-    const COLUMNS: [&str; 5] = ["x", "y", "radius", "level", "rank"];
     let rows: Vec<[f64; 5]> = samples
         .iter()
         .map(|s| [s.position.x, s.position.y, f64::from(s.radius), f64::from(s.level), f64::from(s.rank)])
         .collect();
-    let rows = rows.iter().map(|r| r.as_slice());
-    if path.extension().is_some_and(|e| e == "thp") {
-        write_points_binary(path, &COLUMNS, rows)?;
-    } else {
-        write_points_csv(path, &COLUMNS, rows)?;
-    }
-    Ok(())
+    write_columns(path, &["x", "y", "radius", "level", "rank"], &rows)
 }

@@ -91,11 +91,6 @@ impl MipPyramid {
         &self.base
     }
 
-    /// Value of pixel (col, row).
-    pub fn pixel(&self, col: usize, row: usize) -> f32 {
-        self.base[row * self.width + col]
-    }
-
     /// Largest value of the whole grid.
     pub fn global_max(&self) -> f32 {
         self.levels.last().map_or_else(|| self.base.first().copied().unwrap_or(0.0), |l| l.max[0])

@@ -297,20 +297,18 @@ mod tests {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool").install(f)
     }
 
+    /// Two sets of `n` points matched to `target` from white noise of seeds `seed`, `seed` + 1.
+    fn two_matched_sets(n: usize, seed: u64, target: &Target, params: PcfParams) -> Vec<Vec<DVec2>> {
+        (0..2).map(|r| match_spectrum(&white_noise(n, seed + r), target, params).unwrap()).collect()
+    }
+
     #[test]
     fn step_target_is_reached_and_white_noise_fails() {
         let n = 1024;
         let nu0 = 0.7 * step_bound();
         let target = Target::step(nu0).unwrap();
         let params = PcfParams::default();
-        let run = |iterations| -> Vec<Vec<DVec2>> {
-            (0..2)
-                .map(|r| {
-                    match_spectrum(&white_noise(n, 70 + r), &target, PcfParams { iterations, ..params })
-                        .unwrap()
-                })
-                .collect()
-        };
+        let run = |iterations| two_matched_sets(n, 70, &target, PcfParams { iterations, ..params });
         let (low, high) = band_powers(&run(params.iterations), nu0, 0.9, 1.3);
         eprintln!("step ν0 = {nu0:.4}: P below 0.9ν0 = {low:.4}, above 1.3ν0 = {high:.4}");
         assert!(low <= STEP_LOW_MAX && (high - 1.0).abs() <= STEP_HIGH_TOL, "low {low}, high {high}");
@@ -326,14 +324,7 @@ mod tests {
         let n = 1024;
         let target = Target::peak(0.45, 2.0, 0.1).unwrap();
         let params = PcfParams::default();
-        let run = |iterations| -> Vec<Vec<DVec2>> {
-            (0..2)
-                .map(|r| {
-                    match_spectrum(&white_noise(n, 80 + r), &target, PcfParams { iterations, ..params })
-                        .unwrap()
-                })
-                .collect()
-        };
+        let run = |iterations| two_matched_sets(n, 80, &target, PcfParams { iterations, ..params });
         let peak_of = |sets: &[Vec<DVec2>]| {
             let views: Vec<&[DVec2]> = sets.iter().map(Vec::as_slice).collect();
             let rad = radial_spectrum(&periodogram(&views, 64, Method::Auto));

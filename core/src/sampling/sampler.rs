@@ -528,12 +528,10 @@ impl<'a> Sampler<'a> {
             let mut next = Vec::with_capacity(tasks.len() * self.lambda);
             let mut expanded = false;
             for &e in tasks.iter() {
-                let start = next.len();
                 if self.descends(ctx, &e, &mut scratch) {
                     expanded = true;
                     self.push_children(ctx, &e, &mut next, stats)?;
                     stats.tiles += 1;
-                    debug_assert!(next.len() >= start);
                 } else {
                     next.push(e);
                 }
@@ -574,7 +572,9 @@ impl<'a> Sampler<'a> {
         Ok(())
     }
 
-    /// Unit-square position of `e`'s reference hex.
+    /// Unit-square position of `e`'s reference hex. Computed twice per tile (when it is kept
+    /// and when it emits) on purpose: storing it in the stack entry measured slower (a larger
+    /// entry costs more than one complex product).
     #[inline]
     fn reference_unit(&self, tile: &Tile) -> DVec2 {
         unit_from_level0(self.levels[tile.level as usize].frame.level0_from_cell(tile.reference))
