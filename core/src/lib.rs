@@ -32,6 +32,7 @@ pub mod baseline;
 pub mod density;
 pub mod export;
 pub mod lattice;
+pub mod lut;
 pub mod metrics;
 pub mod optimize;
 pub mod points;

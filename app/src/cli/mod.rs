@@ -3,12 +3,14 @@
 //! Every subcommand reports failure as one line on stderr and exit code 2 (clap's own usage
 //! errors also exit with 2).
 
+mod bake;
 mod baseline;
 mod bench;
 mod density_args;
 mod density_error;
 mod gen_rules;
 mod input;
+mod lut_args;
 mod output;
 mod outputs;
 mod sample;
@@ -40,7 +42,7 @@ pub enum Command {
     DensityError(density_error::Args),
     /// Generates the rule library of one (λ, m, regular) key and writes it as a `.thr` file.
     GenRules(gen_rules::Args),
-    /// Uniform samples of the unit square from the tile hierarchy (`--lut none`: tile centroids).
+    /// Samples of the unit square from the tile hierarchy (`--lut none`: tile centroids).
     Sample(sample::Args),
     /// The tiles of one level of a root's tree: an SVG drawing or the tile tree as CSV.
     Tiles(tiles::Args),
@@ -50,6 +52,8 @@ pub enum Command {
     Stipple(stipple::Args),
     /// Time against error: each method on the uniform square and images, 1 and all threads.
     Bench(bench::Args),
+    /// Bakes an offset table (LUT) for a spectrum target, for `sample`/`stipple --lut`.
+    Bake(bake::Args),
 }
 
 /// Runs one subcommand.
@@ -64,6 +68,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Stats(args) => stats::run(&args),
         Command::Stipple(args) => stipple::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Bake(args) => bake::run(&args),
     }
 }
 

@@ -8,21 +8,14 @@ use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 use trihex::DVec2;
 use trihex::density::Procedural;
-use trihex::sampling::{Amount, CentroidOffsets, Request, Sample, Sampler, Threshold};
+use trihex::sampling::{Amount, Request, Sample, Sampler, Threshold};
 use trihex::tiling::{Root, UniformPlan, sample_centroids_with, traverse::Rect};
 
 use super::density_args::{MappingArgs, load_image, procedural};
+use super::lut_args;
 use super::output::{check_point_count, write_columns, write_xy};
 use super::outputs::Outputs;
 use super::tiling_args::TilingArgs;
-
-/// Where each tile's sample sits.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Lut {
-    /// No offset table: every sample at its tile's centroid (the structure of the tiling
-    /// itself; LUT-optimized offsets come with the LUTs).
-    None,
-}
 
 /// The emission rule of the adaptive sampler (`trihex::sampling::Threshold`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -50,9 +43,12 @@ impl ThresholdArg {
 /// Arguments of `trihex sample`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Offset table moving each sample from its tile's centroid (only `none` for now).
-    #[arg(long, value_enum, default_value_t = Lut::None)]
-    lut: Lut,
+    /// Offset table moving each sample from its tile's centroid: `none` (tile centroids) or a
+    /// table file (.thl) from `trihex bake`, baked for the same --lambda/--polyhex/--regular.
+    /// With a table, a uniform request (no density, no window) is sampled adaptively from a
+    /// constant density, since the level layout places centroids only.
+    #[arg(long, value_name = "none|FILE.thl", default_value = lut_args::NONE)]
+    lut: String,
     /// About this many points: in the window (or the density's domain), within 1% for
     /// N ≥ 10⁴ when a density is given. Without a density and window: every tile of the first
     /// level L that has at least N tiles in the square, inside a centred zoom sized for N.
@@ -97,10 +93,14 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<()> {
     check_point_count("--count", args.count)?;
     let lib = args.tiling.library()?;
-    let Lut::None = args.lut;
     let window = args.window.as_deref().map(parse_window).transpose()?;
+    let centroids_only = lut_args::is_none(&args.lut);
+    if args.rank_prefix && !centroids_only {
+        bail!("--rank-prefix lays out tile centroids; it takes no offset table (give --lut none)");
+    }
+    let offsets = lut_args::resolve(&args.lut, lib)?;
     let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
-    if args.density.is_none() && args.density_fn.is_none() && window.is_none() {
+    if centroids_only && args.density.is_none() && args.density_fn.is_none() && window.is_none() {
         let root = Root::from_seed(lib, args.seed);
         let plan = if args.rank_prefix {
             UniformPlan::rank_prefix(lib, args.count)?
@@ -116,7 +116,6 @@ pub fn run(args: &Args) -> Result<()> {
         (None, None) => Box::new(Procedural::Constant(1.0)),
     };
     let sampler = Sampler::new(lib)?;
-    let offsets = CentroidOffsets::new(lib);
     let request = Request {
         amount: Amount::Count(args.count),
         region: window,
@@ -125,7 +124,7 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build().context("thread pool")?;
     let start = Instant::now();
-    let sampling = pool.install(|| sampler.sample(density.as_ref(), &offsets, &request))?;
+    let sampling = pool.install(|| sampler.sample(density.as_ref(), offsets.as_ref(), &request))?;
     let elapsed = start.elapsed().as_secs_f64();
     let n = sampling.samples.len();
     if n == 0 {

@@ -18,10 +18,11 @@ use trihex::export::{
     DotStyle, DotTag, Page, PageFit, PngOptions, SvgOptions, write_dots_csv, write_png, write_svg,
 };
 use trihex::points::Domain;
-use trihex::sampling::{Amount, CentroidOffsets, Request, Sampler, Sampling, Threshold};
+use trihex::sampling::{Amount, Request, Sampler, Sampling, Threshold};
 
 use self::dot_size::DotSize;
 use super::density_args::{MappingArgs, load_image};
+use super::lut_args;
 use super::output::check_point_count;
 use super::outputs::Outputs;
 use super::tiling_args::TilingArgs;
@@ -63,6 +64,10 @@ pub struct Args {
     mapping: MappingArgs,
     #[command(flatten)]
     tiling: TilingArgs,
+    /// Offset table moving each dot from its tile's centroid: `none` (tile centroids) or a
+    /// table file (.thl) from `trihex bake`, baked for the same --lambda/--polyhex/--regular.
+    #[arg(long, value_name = "none|FILE.thl", default_value = lut_args::NONE)]
+    lut: String,
     /// Page size: A0–A6, Letter, Legal (turned to the image's orientation, see
     /// --orientation) or WIDTHxHEIGHTmm (e.g. 300x200mm, as given).
     #[arg(long, value_name = "SIZE", default_value = "A4")]
@@ -170,11 +175,12 @@ pub fn run(args: &Args) -> Result<()> {
     let mut files = vec![("-o", args.output.clone())];
     files.extend(args.png.clone().map(|p| ("--png", p)));
     files.extend(args.csv.clone().map(|p| ("--csv", p)));
+    let lib = args.tiling.library()?;
+    let offsets = lut_args::resolve(&args.lut, lib)?;
     let mut outputs = Outputs::check(files)?;
 
     // 2. The image and its sampling.
     let source = load_source(&args.image, &args.mapping)?;
-    let lib = args.tiling.library()?;
     let sampler = Sampler::new(lib)?;
     let request = Request {
         amount: Amount::Count(args.count),
@@ -182,8 +188,7 @@ pub fn run(args: &Args) -> Result<()> {
         threshold: Threshold::default(),
         seed: args.seed,
     };
-    let sampling =
-        sampler.sample(&source.density, &CentroidOffsets::new(lib), &request).context("sampling")?;
+    let sampling = sampler.sample(&source.density, offsets.as_ref(), &request).context("sampling")?;
     let domain = source.density.domain();
     let page = orient(page, &args.page, args.orientation, domain);
     let fit = PageFit::new(domain, &page)?;
@@ -289,7 +294,7 @@ fn metadata(
                 if args.tiling.regular { "regular" } else { "shuffled borders" }
             ),
         ),
-        ("table", "none (tile centroids, no offset LUT)".to_string()),
+        ("table", lut_args::describe(&args.lut)),
         ("threshold", format!("{:?}", request.threshold)),
         ("dot radius", size_text.to_string()),
         (

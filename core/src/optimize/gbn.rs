@@ -107,27 +107,36 @@ pub fn gbn(initial: &[DVec2], params: &GbnParams) -> Result<Vec<DVec2>, Optimize
         return Ok(points);
     }
     let sigma = params.sigma(n);
-    let cutoff = KERNEL_CUTOFF_SIGMAS * sigma;
-    let inv_two_sigma2 = 1.0 / (2.0 * sigma * sigma);
     let mut grid = TorusGrid::new();
-    let mut next = Vec::with_capacity(n);
+    let mut forces = Vec::with_capacity(n);
     for t in 0..params.iterations {
         let s = params.step_at(t);
-        grid.rebuild(&points, cutoff);
-        (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let mut force = DVec2::ZERO;
-                // delta = x_j − x_i, so x_i − x_j = −delta.
-                grid.for_each_neighbour(i, cutoff, |_, d| {
-                    force -= d * (-d.length_squared() * inv_two_sigma2).exp();
-                });
-                wrap_point(points[i] + s * force)
-            })
-            .collect_into_vec(&mut next);
-        std::mem::swap(&mut points, &mut next);
+        grid.rebuild(&points, KERNEL_CUTOFF_SIGMAS * sigma);
+        gbn_forces(&grid, sigma, &mut forces);
+        points.par_iter_mut().zip(forces.par_iter()).for_each(|(p, &f)| *p = wrap_point(*p + s * f));
     }
     Ok(points)
+}
+
+/// The descent direction of the Gaussian energy at every point of `grid` (which must be built
+/// with a cell size of at least [`KERNEL_CUTOFF_SIGMAS`]·σ), in input order:
+/// F_i = Σ_{j ≠ i, |d| ≤ 4σ} (x_i − x_j)·exp(−|x_i − x_j|²/(2σ²)), unit-torus units, σ in
+/// unit-torus units. Each sum runs in the grid's fixed neighbour order: deterministic for any
+/// thread count. `out` is replaced.
+pub fn gbn_forces(grid: &TorusGrid, sigma: f64, out: &mut Vec<DVec2>) {
+    let cutoff = KERNEL_CUTOFF_SIGMAS * sigma;
+    let inv_two_sigma2 = 1.0 / (2.0 * sigma * sigma);
+    (0..grid.len())
+        .into_par_iter()
+        .map(|i| {
+            let mut force = DVec2::ZERO;
+            // delta = x_j − x_i, so x_i − x_j = −delta.
+            grid.for_each_neighbour(i, cutoff, |_, d| {
+                force -= d * (-d.length_squared() * inv_two_sigma2).exp();
+            });
+            force
+        })
+        .collect_into_vec(out);
 }
 
 /// Gaussian blue noise from `n` white-noise points (a [`Pcg64Mcg`] seeded with `seed`, the

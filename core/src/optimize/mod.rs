@@ -11,7 +11,7 @@ pub mod lloyd;
 pub mod torus_grid;
 
 pub use error::OptimizeError;
-pub use gbn::{GbnParams, gbn, gbn_energy, gbn_points};
+pub use gbn::{GbnParams, gbn, gbn_energy, gbn_forces, gbn_points};
 pub use lloyd::{LloydParams, LloydReport, cvt_energy, lloyd, lloyd_with_report};
 pub use torus_grid::TorusGrid;
 
@@ -21,5 +21,7 @@ pub mod pcf_match;
 pub mod target;
 
 pub use hankel::{bessel_j0, checked_target_pair_correlation, target_pair_correlation};
-pub use pcf_match::{PcfMatchError, PcfParams, PcfReport, match_spectrum, match_spectrum_with_report};
+pub use pcf_match::{
+    PairForces, PcfMatchError, PcfParams, PcfReport, match_spectrum, match_spectrum_with_report,
+};
 pub use target::{Target, TargetError, step_bound};

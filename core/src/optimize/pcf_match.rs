@@ -125,14 +125,14 @@ pub fn match_spectrum_with_report(
     if !(params.cutoff.is_finite() && params.cutoff >= 4.0 * BIN_WIDTH && params.cutoff / sqrt_n <= 0.5) {
         return Err(invalid("cutoff", params.cutoff, "≥ 0.2 mean spacings and ≤ √N/2").into());
     }
-    let nodes = Nodes::new(params.cutoff, target, n)?;
+    let nodes = Nodes::new(params.cutoff, target)?;
     let mut points: Vec<DVec2> = initial.iter().map(|&p| wrap_point(p)).collect();
     let mut grid = TorusGrid::new();
     let cut_world = nodes.cutoff / sqrt_n;
     let mut energy = Vec::with_capacity(params.iterations + 1);
     for t in 0..=params.iterations {
         grid.rebuild(&points, cut_world);
-        let excess = nodes.excess(&grid, sqrt_n, &mut energy);
+        let excess = nodes.excess(&grid, sqrt_n, None, (n - 1) as f64, &mut energy);
         if t == params.iterations {
             break;
         }
@@ -158,14 +158,12 @@ struct Nodes {
     cutoff: f64,
     /// A_b = ∫₀^c hat_b(s) 2πs ds, in squared mean spacings.
     area: Vec<f64>,
-    /// (N − 1)·A_b: the white-noise expectation of the node's pair sum.
-    norm: Vec<f64>,
     /// g_t averaged with the node's weight hat_b(s)·2πs.
     target: Vec<f64>,
 }
 
 impl Nodes {
-    fn new(cutoff: f64, target: &Target, n: usize) -> Result<Self, TargetError> {
+    fn new(cutoff: f64, target: &Target) -> Result<Self, TargetError> {
         let b_max = (cutoff / BIN_WIDTH).round().max(4.0) as usize;
         let width = cutoff / b_max as f64;
         // Midpoints of NODE_QUADRATURE sub-intervals of every node interval.
@@ -185,15 +183,24 @@ impl Nodes {
         // A realizable target can still dip slightly below 0 (quadrature, measured curves):
         // g ≥ 0 is what a point set can reach.
         let target = weighted.iter().zip(&area).map(|(w, a)| (w / a).max(0.0)).collect();
-        let norm = area.iter().map(|a| a * (n - 1) as f64).collect();
-        Ok(Self { width, cutoff: b_max as f64 * width, area, norm, target })
+        Ok(Self { width, cutoff: b_max as f64 * width, area, target })
     }
 
     /// The running excess C_b = Σ_{b' ≤ b} (g_b' − g_t,b')·A_b' of the current points (the
     /// excess number of neighbours per point within s_b); pushes the energy Σ_b C_b²·Δs.
-    fn excess(&self, grid: &TorusGrid, sqrt_n: f64, energy: &mut Vec<f64>) -> Vec<f64> {
+    /// `sqrt_n`: inverse mean spacing (world units). Only the points of `mask` (all if None)
+    /// count as centres, and `pairs` is their white-noise neighbour count per unit A_b
+    /// (N − 1 on the torus; the number of counted points in a window of unit density).
+    fn excess(
+        &self,
+        grid: &TorusGrid,
+        sqrt_n: f64,
+        mask: Option<&[bool]>,
+        pairs: f64,
+        energy: &mut Vec<f64>,
+    ) -> Vec<f64> {
         let n = grid.len();
-        let nodes = self.norm.len();
+        let nodes = self.area.len();
         let cut_world = self.cutoff / sqrt_n;
         let inv_w = sqrt_n / self.width;
         let chunks = n.div_ceil(CHUNK);
@@ -202,6 +209,9 @@ impl Nodes {
             .map(|c| {
                 let mut hist = vec![0.0; nodes];
                 for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    if mask.is_some_and(|m| !m[i]) {
+                        continue;
+                    }
                     grid.for_each_neighbour(i, cut_world, |_, d| {
                         let x = d.length() * inv_w;
                         let b = x.floor() as usize;
@@ -224,11 +234,10 @@ impl Nodes {
         let mut acc = 0.0;
         let excess: Vec<f64> = hist
             .iter()
-            .zip(&self.norm)
             .zip(&self.target)
             .zip(&self.area)
-            .map(|(((h, norm), gt), a)| {
-                acc += (h / norm - gt) * a;
+            .map(|((h, gt), a)| {
+                acc += (h / (pairs * a) - gt) * a;
                 acc
             })
             .collect();
@@ -254,6 +263,56 @@ impl Nodes {
             f -= push * u;
         });
         f
+    }
+}
+
+/// Pair-correlation forces for points that are not a whole torus: a window of a larger
+/// pattern, where only interior points count in the g estimate (the offset-table bake).
+pub struct PairForces {
+    nodes: Nodes,
+}
+
+impl PairForces {
+    /// The forces towards `target` with pairs cut off at `cutoff` mean spacings (as
+    /// [`PcfParams::cutoff`], ≥ 4·[`BIN_WIDTH`]). Errors: an unrealizable target or a bad cutoff.
+    pub fn new(target: &Target, cutoff: f64) -> Result<Self, PcfMatchError> {
+        if !(cutoff.is_finite() && (4.0 * BIN_WIDTH..=64.0).contains(&cutoff)) {
+            return Err(OptimizeError::InvalidParameter {
+                name: "cutoff",
+                value: cutoff,
+                expected: "in [0.2, 64] mean spacings",
+            }
+            .into());
+        }
+        Ok(PairForces { nodes: Nodes::new(cutoff, target)? })
+    }
+
+    /// The pair cutoff in mean spacings (rounded to whole nodes).
+    pub fn cutoff(&self) -> f64 {
+        self.nodes.cutoff
+    }
+
+    /// The force on every point of `grid` (built with a cell size ≥ cutoff·`spacing`), for
+    /// points of mean spacing `spacing` (world units); g is estimated around the points of
+    /// `mask` only. Forces are in g per mean spacing (direction of descent; scale freely).
+    /// Deterministic for any thread count. Returns the energy Σ_b C_b²·Δs.
+    pub fn forces(
+        &self,
+        grid: &TorusGrid,
+        spacing: f64,
+        mask: &[bool],
+        seed: u64,
+        out: &mut Vec<DVec2>,
+    ) -> f64 {
+        let inv = 1.0 / spacing;
+        let counted = mask.iter().filter(|&&b| b).count() as f64;
+        let mut energy = Vec::with_capacity(1);
+        let excess = self.nodes.excess(grid, inv, Some(mask), counted.max(1.0), &mut energy);
+        (0..grid.len())
+            .into_par_iter()
+            .map(|i| self.nodes.force(grid, i, &excess, inv, seed))
+            .collect_into_vec(out);
+        energy[0]
     }
 }
 

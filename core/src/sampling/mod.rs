@@ -8,6 +8,7 @@
 pub mod offsets;
 pub mod sampler;
 
+pub(crate) use offsets::complex_mul;
 pub use offsets::{CentroidOffsets, OffsetTable, ParentKey};
 pub use sampler::{
     Amount, MAX_COUNT, Request, Sample, SampleBuffers, SampleError, SampleStats, SampleSummary, Sampler,

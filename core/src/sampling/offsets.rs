@@ -15,12 +15,16 @@
 use super::super::tiling::{RuleLibrary, ShapeBounds, ShapeId};
 use crate::DVec2;
 
-/// What a table may key its offsets on: the parent tile's shape (finer keys come with the
-/// structural indices of the LUTs).
+/// What a table may key its offsets on: the parent tile's shape, its rank in its own parent
+/// and that tile's shape (see [`crate::lut::KeyDesign`] for the keys built from them).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ParentKey {
     /// Shape of the parent tile.
     pub shape: ShapeId,
+    /// The parent's rank in its own parent (0 for the root).
+    pub rank: u32,
+    /// Shape of the parent's parent (the root's own shape for the root).
+    pub parent_shape: ShapeId,
 }
 
 /// A table of per-child offsets (see the [module docs](self)).

@@ -268,6 +268,8 @@ struct LevelConsts {
 struct Entry {
     tile: Tile,
     rank: u32,
+    /// Shape of the tile's parent (the root's own shape for the root): part of the offset key.
+    parent_shape: ShapeId,
     /// Upper bound of the normalized density over the tile's bounds disc.
     bound: f64,
 }
@@ -463,7 +465,7 @@ impl<'a> Sampler<'a> {
         let root = Root::from_seed(self.library, request.seed).tile();
         let mut tasks = Vec::new();
         let mut stats = SampleStats::default();
-        if let Some(entry) = self.keep(&ctx, root, 0, &mut stats) {
+        if let Some(entry) = self.keep(&ctx, root, 0, root.shape, &mut stats) {
             tasks.push(entry);
         }
         self.split(&ctx, &mut tasks, &mut stats)?;
@@ -611,7 +613,7 @@ impl<'a> Sampler<'a> {
     {
         let children = self.library.children(&e.tile).map_err(TraverseError::from)?;
         for (rank, child) in children.enumerate() {
-            if let Some(entry) = self.keep(ctx, child, rank as u32, stats) {
+            if let Some(entry) = self.keep(ctx, child, rank as u32, e.tile.shape, stats) {
                 out.push(entry);
             }
         }
@@ -621,7 +623,14 @@ impl<'a> Sampler<'a> {
     /// The entry of `tile` (rank `rank`) if it can produce a sample: its bounds meet the
     /// region and its density bound passes its threshold (see the [module docs](self)).
     #[inline]
-    fn keep<D, O>(&self, ctx: &Ctx<'_, D, O>, tile: Tile, rank: u32, stats: &mut SampleStats) -> Option<Entry>
+    fn keep<D, O>(
+        &self,
+        ctx: &Ctx<'_, D, O>,
+        tile: Tile,
+        rank: u32,
+        parent_shape: ShapeId,
+        stats: &mut SampleStats,
+    ) -> Option<Entry>
     where
         D: Density + ?Sized,
         O: OffsetTable + ?Sized,
@@ -642,7 +651,7 @@ impl<'a> Sampler<'a> {
             stats.culled_density += 1;
             return None;
         }
-        Some(Entry { tile, rank, bound })
+        Some(Entry { tile, rank, parent_shape, bound })
     }
 
     /// Emits the children of `e` that pass the threshold (`values`: scratch of λ).
@@ -658,7 +667,7 @@ impl<'a> Sampler<'a> {
         let base = self.reference_unit(&e.tile);
         let to_unit = self.levels[k + 1].to_unit;
         let s = e.tile.shape.index() * self.lambda;
-        let key = ParentKey { shape: e.tile.shape };
+        let key = ParentKey { shape: e.tile.shape, rank: e.rank, parent_shape: e.parent_shape };
         let centroid = |j: usize| base + complex_mul(self.child_centroid[s + j], to_unit);
         // Child j at column ρ, f = f(c_j) (normalized).
         let mut emit_one = |j: usize, rho: f64, f: f64| {

@@ -190,6 +190,22 @@ impl OffsetTable for ZeroOffsets {
     }
 }
 
+/// A baked table whose column λ is not derived from the children's column 1 (every child at
+/// its centroid there): the control that a level transition then moves points.
+struct DetachedLast<'a>(&'a crate::lut::OffsetLut);
+
+impl OffsetTable for DetachedLast<'_> {
+    fn offset(&self, parent: crate::sampling::ParentKey, column: u32, rank: u32) -> DVec2 {
+        if column as usize == self.0.lambda() { DVec2::ZERO } else { self.0.offset(parent, column, rank) }
+    }
+    fn max_offset(&self) -> f64 {
+        self.0.max_offset()
+    }
+    fn name(&self) -> &str {
+        "detached"
+    }
+}
+
 /// For each point of `a`, the distance to the nearest point of `b` (grid of cell `cell`).
 fn nearest_distances(a: &[Sample], b: &[Sample], cell: f64) -> Vec<f64> {
     use std::collections::HashMap;
@@ -216,11 +232,11 @@ fn nearest_distances(a: &[Sample], b: &[Sample], cell: f64) -> Vec<f64> {
 
 /// Sampling a constant density just below and just above a level transition (a tile's ρ
 /// crossing λ) and a rank-range transition (ρ crossing 12 + u for the tiles of rank 0, which
-/// then gain their 13th child) gives nearly the same
-/// points: counts within 0.5% and every point within 10⁻³ mean spacings of a point of the
+/// then gain their 13th child) gives nearly the same points, with the centroid table and with
+/// a baked table: counts within 0.5% and every point within 10⁻³ mean spacings of a point of the
 /// other set (the anchor moves a point by ε·|anchor|, ε = 10⁻⁶). Control: without the anchor
 /// (every child at its centroid) the level transition moves points by a good fraction of a
-/// spacing.
+/// spacing, and so does a baked table whose column λ ignores the children's column 1.
 #[test]
 fn sampling_is_continuous_across_level_and_rank_transitions() {
     let lib = default_library();
@@ -237,10 +253,16 @@ fn sampling_is_continuous_across_level_and_rank_transitions() {
     };
     let eps = 1e-6;
     let centroids = CentroidOffsets::new(lib);
+    let baked = crate::lut::tests::tiny_table();
+    let detached = DetachedLast(baked);
     for (what, at, offsets, continuous) in [
         ("level", lambda / area(3), &centroids as &dyn OffsetTable, true),
         ("rank range 12 + ½/λ", (12.0 + 0.5 / lambda) / area(3), &centroids, true),
         ("level without anchor", lambda / area(3), &ZeroOffsets, false),
+        ("level, baked table", lambda / area(3), baked, true),
+        ("rank range 12 + ½/λ, baked table", (12.0 + 0.5 / lambda) / area(3), baked, true),
+        ("rank range 30 + ½/λ, baked table", (30.0 + 0.5 / lambda) / area(3), baked, true),
+        ("level, baked table with column λ at the centroids", lambda / area(3), &detached, false),
     ] {
         let (lo, hi) = (run(at * (1.0 - eps), offsets), run(at * (1.0 + eps), offsets));
         let (nl, nh) = (lo.samples.len() as f64, hi.samples.len() as f64);

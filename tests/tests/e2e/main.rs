@@ -1,5 +1,6 @@
 //! End-to-end tests of the `trihex` command line (one integration-test binary).
 
+mod bake_cli;
 mod baseline_cli;
 mod bench_cli;
 mod density_error_cli;

@@ -1,0 +1,457 @@
+//! Baking an offset table (ALGORITHM.md §6, scheme (b) with tied parameters).
+//!
+//! For every rank-range column r = 1 … λ − 1 (column λ is derived, see [`OffsetLut`]), a
+//! window of the tiling is laid out ([`Window`]) with the r lowest-ranked children of every
+//! parent at centroid + table offset. The *table* is then optimized, not the points: every
+//! iteration computes the optimizer's descent direction at every point, averages it over the
+//! interior points that read the same table entry (same row, column and rank), and moves that
+//! entry by the average. This is gradient descent on the energy of the whole window as a
+//! function of the table, so the result is the best table of its key design for that energy
+//! (where a scheme that optimizes points and averages their displacements afterwards would
+//! average arbitrary symmetry breakings towards zero). A coarse key shares entries between
+//! parents whose neighbourhoods differ; a fine key adapts to them but needs larger windows
+//! to see every row.
+//!
+//! Column 1 starts at the parent's centroid (the [`crate::sampling::CentroidOffsets`] anchor),
+//! every other entry at the child's centroid. The result is a pure function of the library,
+//! design, objective and parameters, whatever the thread count.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use super::key::KeyDesign;
+use super::table::{LutMeta, MAX_STEPS, OffsetLut, TableError, entries_per_row, entry, quantum};
+use super::window::Window;
+use crate::DVec2;
+use crate::optimize::gbn::KERNEL_CUTOFF_SIGMAS;
+use crate::optimize::{PairForces, PcfMatchError, Target, TorusGrid, gbn_forces};
+use crate::sampling::{CentroidOffsets, OffsetTable};
+use crate::tiling::RuleLibrary;
+use crate::tiling::traverse::TraverseError;
+
+/// What the table is optimized for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Objective {
+    /// Gaussian blue noise (Ahmed et al. 2022): σ = `sigma_factor` mean spacings, steps
+    /// decaying geometrically from `step` to `step`·`final_step_ratio` (dimensionless, as
+    /// [`crate::optimize::GbnParams`]).
+    Gbn {
+        /// σ in mean spacings of the column's points.
+        sigma_factor: f64,
+        /// First step.
+        step: f64,
+        /// Last step as a fraction of the first.
+        final_step_ratio: f64,
+    },
+    /// Pair-correlation matching of a spectrum target (Heck et al. 2013), pairs cut off at
+    /// `cutoff` mean spacings; the first step moves the entries by `step` mean spacings RMS,
+    /// annealed linearly to 0.
+    Pcf {
+        /// The target (step, peak or curve).
+        target: Target,
+        /// Pair cutoff, mean spacings.
+        cutoff: f64,
+        /// RMS move of the first step, mean spacings.
+        step: f64,
+    },
+}
+
+impl Objective {
+    /// The objective of a spectrum target: GBN for [`Target::Gbn`] (σ = 0.7 spacings, steps
+    /// 0.6 → 0.24, measured on bakes of the default tiling), pair-correlation matching with a
+    /// cutoff of 4 spacings and a step of 0.1 spacings otherwise (the
+    /// [`crate::optimize::PcfParams`] defaults).
+    pub fn for_target(target: &Target) -> Objective {
+        match target {
+            Target::Gbn => Objective::Gbn { sigma_factor: 0.7, step: 0.6, final_step_ratio: 0.4 },
+            other => Objective::Pcf { target: other.clone(), cutoff: 4.0, step: 0.1 },
+        }
+    }
+
+    /// One line naming the optimizer and its parameters (recorded in the file).
+    pub fn describe(&self) -> String {
+        match self {
+            Objective::Gbn { sigma_factor, step, final_step_ratio } => {
+                format!("gbn sigma_factor={sigma_factor} step={step} final_step_ratio={final_step_ratio}")
+            }
+            Objective::Pcf { target, cutoff, step } => {
+                format!("pcf-match target={} cutoff={cutoff} step={step}", target.to_text())
+            }
+        }
+    }
+}
+
+/// Parameters of [`bake`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BakeParams {
+    /// Parents per window (about; the window is a square of the tiling).
+    pub parents: usize,
+    /// Tied descent steps per column.
+    pub iterations: usize,
+    /// Width of the band of non-interior parents, in spacings of one point per parent.
+    pub margin: f64,
+    /// Entries seen by fewer interior points than this keep their starting value (the
+    /// coarser key's, see [`refine_offsets`]) rather than fit a few instances.
+    pub min_count: u32,
+    /// Root seed of the window's tiling.
+    pub seed: u64,
+}
+
+impl BakeParams {
+    /// The full bake: 40 000 parents, 200 iterations.
+    pub fn full(seed: u64) -> BakeParams {
+        BakeParams { parents: 40_000, iterations: 200, margin: 4.5, min_count: 1, seed }
+    }
+
+    /// The quick bake: 4 000 parents, 60 iterations.
+    pub fn quick(seed: u64) -> BakeParams {
+        BakeParams { parents: 4_000, iterations: 60, ..BakeParams::full(seed) }
+    }
+
+    /// One line for the file's metadata.
+    pub fn describe(&self) -> String {
+        format!(
+            "parents={} iterations={} margin={} min_count={}",
+            self.parents, self.iterations, self.margin, self.min_count
+        )
+    }
+}
+
+/// How far (per axis, in fixed-point steps of its column) a baked entry may move from its
+/// start: just inside the stored range, so every result quantizes.
+const MAX_MOVE_STEPS: f64 = MAX_STEPS - 0.5;
+
+/// Where a bake is (for progress bars): work is counted in point-iterations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Progress {
+    /// The column being optimized, 1 … λ − 1.
+    pub column: usize,
+    /// Point-iterations done.
+    pub done: u64,
+    /// Point-iterations in the whole bake.
+    pub total: u64,
+}
+
+/// Why a bake stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum BakeError {
+    /// The window could not be built.
+    #[error("bake window: {0}")]
+    Window(#[from] TraverseError),
+    /// The optimized offsets do not fit a table.
+    #[error(transparent)]
+    Table(#[from] TableError),
+    /// A parameter is out of range.
+    #[error("bake parameter {name} = {value} is invalid: expected {expected}")]
+    Parameter {
+        /// Name.
+        name: &'static str,
+        /// Value.
+        value: f64,
+        /// What is allowed.
+        expected: &'static str,
+    },
+    /// The window has no interior parent (too few parents for the margin).
+    #[error("bake window of {parents} parents has no interior parent; use more parents")]
+    EmptyWindow {
+        /// Parents in the window.
+        parents: usize,
+    },
+    /// The spectrum target cannot be matched.
+    #[error(transparent)]
+    Target(#[from] PcfMatchError),
+    /// Cancelled by the caller.
+    #[error("bake cancelled")]
+    Cancelled,
+}
+
+/// Bakes the table of `design` for `objective` (module docs). `cancel` is polled every
+/// iteration; `progress` is called after each.
+pub fn bake(
+    library: &RuleLibrary,
+    design: KeyDesign,
+    objective: &Objective,
+    params: &BakeParams,
+    meta: LutMeta,
+    cancel: &AtomicBool,
+    mut progress: impl FnMut(&Progress),
+) -> Result<OffsetLut, BakeError> {
+    let lambda = library.subdivision().lambda() as usize;
+    let columns: Vec<usize> = (1..lambda).collect();
+    let start = initial_offsets(library, KeyDesign::Shape);
+    let table = if design == KeyDesign::Shape {
+        bake_columns(library, design, objective, params, &columns, start, cancel, &mut progress)?
+    } else {
+        // Two stages: the shape key on a tenth of the window, then the fine key from it, so
+        // rows the window sees rarely or never keep their shape's offsets.
+        let coarse_params = BakeParams { parents: (params.parents / 10).max(COARSE_MIN_PARENTS), ..*params };
+        let coarse_work = work(library, &coarse_params);
+        let total = coarse_work + work(library, params);
+        let coarse = bake_columns(
+            library,
+            KeyDesign::Shape,
+            objective,
+            &coarse_params,
+            &columns,
+            start,
+            cancel,
+            |p| progress(&Progress { total, ..*p }),
+        )?;
+        let fine = refine_offsets(library, design, &coarse);
+        bake_columns(library, design, objective, params, &columns, fine, cancel, |p| {
+            progress(&Progress { done: coarse_work + p.done, total, ..*p })
+        })?
+    };
+    Ok(OffsetLut::from_offsets(library, design, &table, meta)?)
+}
+
+/// Parents of the shape-key stage of a two-stage bake, at least.
+const COARSE_MIN_PARENTS: usize = 4_000;
+
+/// Point-iterations of a bake of every column with `params` (the progress total), from the
+/// expected window size.
+fn work(library: &RuleLibrary, params: &BakeParams) -> u64 {
+    let lambda = library.subdivision().lambda() as u64;
+    (params.parents as u64) * (params.iterations as u64) * (lambda * (lambda - 1) / 2)
+}
+
+/// [`bake`] of the given `columns` only (each in 1 … λ − 1), starting from `table` (offsets
+/// in [`OffsetLut::offsets`] layout for `design`); the other columns are returned as given.
+#[allow(clippy::too_many_arguments)]
+pub fn bake_columns(
+    library: &RuleLibrary,
+    design: KeyDesign,
+    objective: &Objective,
+    params: &BakeParams,
+    columns: &[usize],
+    mut table: Vec<DVec2>,
+    cancel: &AtomicBool,
+    mut progress: impl FnMut(&Progress),
+) -> Result<Vec<DVec2>, BakeError> {
+    check(params, objective)?;
+    let lambda = library.subdivision().lambda() as usize;
+    let rows = design.rows(library.rules().len(), lambda);
+    let per_row = entries_per_row(lambda);
+    if table.len() != rows * per_row {
+        return Err(TableError::Length { got: table.len(), expected: rows * per_row }.into());
+    }
+    if let Some(&c) = columns.iter().find(|&&c| c == 0 || c >= lambda) {
+        return Err(BakeError::Parameter { name: "column", value: c as f64, expected: "in 1 … λ − 1" });
+    }
+    let window =
+        Window::build(library, design, params.parents, glam::DVec2::splat(0.5), params.seed, params.margin)?;
+    if window.inner_count() == 0 {
+        return Err(BakeError::EmptyWindow { parents: window.len() });
+    }
+    // The expected count (as [`work`]), so that progress totals are known before windows exist.
+    let total: u64 = columns.iter().map(|&r| (r * params.parents * params.iterations) as u64).sum();
+    let mut done = 0;
+    let starts = initial_offsets(library, design);
+    let forces = Forces::new(objective)?;
+    for &column in columns {
+        let slot = |s: usize| (s / column) * per_row + entry(column, s % column);
+        let mut column_offsets: Vec<DVec2> = (0..rows * column).map(|s| table[slot(s)]).collect();
+        let column_starts: Vec<DVec2> = (0..rows * column).map(|s| starts[slot(s)]).collect();
+        let reach = MAX_MOVE_STEPS * quantum(library, column);
+        let space = (&column_starts[..], reach);
+        let per_iteration = (column * params.parents) as u64;
+        optimize_column(&window, column, &forces, params, &mut column_offsets, space, cancel, || {
+            done += per_iteration;
+            progress(&Progress { column, done, total });
+        })?;
+        for (s, v) in column_offsets.into_iter().enumerate() {
+            table[(s / column) * per_row + entry(column, s % column)] = v;
+        }
+    }
+    Ok(table)
+}
+
+/// `coarse` (a [`KeyDesign::Shape`] table's offsets) spread to the rows of `design`: every
+/// row starts from its parent shape's offsets, the fallback a rarely seen fine key keeps.
+pub fn refine_offsets(library: &RuleLibrary, design: KeyDesign, coarse: &[DVec2]) -> Vec<DVec2> {
+    let per_row = entries_per_row(library.subdivision().lambda() as usize);
+    design
+        .parents(library)
+        .into_iter()
+        .flat_map(|p| coarse[p.shape.index() * per_row..(p.shape.index() + 1) * per_row].iter().copied())
+        .collect()
+}
+
+/// The starting table: column 1 at the parent's centroid, every other child at its centroid.
+pub fn initial_offsets(library: &RuleLibrary, design: KeyDesign) -> Vec<DVec2> {
+    let lambda = library.subdivision().lambda() as usize;
+    let centroid = CentroidOffsets::new(library);
+    let per_row = entries_per_row(lambda);
+    let mut table = vec![DVec2::ZERO; design.rows(library.rules().len(), lambda) * per_row];
+    for (row, parent) in design.parents(library).into_iter().enumerate() {
+        table[row * per_row + entry(1, 0)] = centroid.offset(parent, 1, 0);
+    }
+    table
+}
+
+fn check(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
+    let bad = |name, value: f64, expected| Err(BakeError::Parameter { name, value, expected });
+    if params.parents < 16 || params.parents > 4_000_000 {
+        return bad("parents", params.parents as f64, "16 to 4 000 000");
+    }
+    if params.iterations > 100_000 {
+        return bad("iterations", params.iterations as f64, "at most 100 000");
+    }
+    if !(params.margin.is_finite() && (0.0..=50.0).contains(&params.margin)) {
+        return bad("margin", params.margin, "in [0, 50] spacings");
+    }
+    match objective {
+        Objective::Gbn { sigma_factor, step, final_step_ratio } => {
+            if !(sigma_factor.is_finite() && (0.1..=2.0).contains(sigma_factor)) {
+                return bad("sigma_factor", *sigma_factor, "in [0.1, 2]");
+            }
+            if !(step.is_finite() && *step > 0.0 && *step <= 4.0) {
+                return bad("step", *step, "in (0, 4]");
+            }
+            if !(*final_step_ratio > 0.0 && *final_step_ratio <= 1.0) {
+                return bad("final_step_ratio", *final_step_ratio, "in (0, 1]");
+            }
+        }
+        Objective::Pcf { step, .. } => {
+            if !(step.is_finite() && *step > 0.0 && *step <= 1.0) {
+                return bad("step", *step, "in (0, 1] mean spacings");
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The optimizer state of one objective.
+enum Forces {
+    Gbn { sigma_factor: f64, step: f64, final_step_ratio: f64 },
+    Pcf { forces: PairForces, step: f64 },
+}
+
+impl Forces {
+    fn new(objective: &Objective) -> Result<Forces, BakeError> {
+        Ok(match objective {
+            &Objective::Gbn { sigma_factor, step, final_step_ratio } => {
+                Forces::Gbn { sigma_factor, step, final_step_ratio }
+            }
+            Objective::Pcf { target, cutoff, step } => {
+                Forces::Pcf { forces: PairForces::new(target, *cutoff)?, step: *step }
+            }
+        })
+    }
+
+    /// Forces at `points` (torus units, mean spacing `spacing`), g counted around `mask`.
+    fn compute(
+        &self,
+        grid: &mut TorusGrid,
+        points: &[DVec2],
+        spacing: f64,
+        mask: &[bool],
+        out: &mut Vec<DVec2>,
+    ) {
+        match self {
+            Forces::Gbn { sigma_factor, .. } => {
+                let sigma = sigma_factor * spacing;
+                grid.rebuild(points, KERNEL_CUTOFF_SIGMAS * sigma);
+                gbn_forces(grid, sigma, out);
+            }
+            Forces::Pcf { forces, .. } => {
+                grid.rebuild(points, forces.cutoff() * spacing);
+                forces.forces(grid, spacing, mask, 0, out);
+            }
+        }
+    }
+
+    /// The factor turning iteration `t`'s mean slot forces into moves (torus units), given
+    /// the RMS force over the counted points.
+    fn step(&self, t: usize, iterations: usize, spacing: f64, rms: f64) -> f64 {
+        match *self {
+            Forces::Gbn { step, final_step_ratio, .. } => {
+                if iterations <= 1 {
+                    step
+                } else {
+                    step * final_step_ratio.powf(t as f64 / (iterations - 1) as f64)
+                }
+            }
+            Forces::Pcf { step, .. } => {
+                if rms > 0.0 && rms.is_finite() {
+                    (1.0 - t as f64 / iterations as f64) * step * spacing / rms
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
+/// Tied descent of one column's offsets (`offsets`: rows × column, row-major), each kept
+/// within `space.1` per axis of its start `space.0[slot]` (the stored range).
+#[allow(clippy::too_many_arguments)]
+fn optimize_column(
+    window: &Window,
+    column: usize,
+    forces_of: &Forces,
+    params: &BakeParams,
+    offsets: &mut [DVec2],
+    (starts, reach): (&[DVec2], f64),
+    cancel: &AtomicBool,
+    mut tick: impl FnMut(),
+) -> Result<(), BakeError> {
+    let parents = window.len();
+    let n = parents * column;
+    // Window units → torus: the bounding box (widened for offsets) into [0.1, 0.9]², so no
+    // interaction wraps around.
+    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    for p in 0..parents {
+        for i in 0..column {
+            lo = lo.min(window.child(p, i));
+            hi = hi.max(window.child(p, i));
+        }
+    }
+    let pad = 10.0 * window.spacing(1);
+    lo -= DVec2::splat(pad);
+    let scale = 0.8 / ((hi - lo).max_element() + pad);
+    let spacing = window.spacing(column) * scale;
+    let mask: Vec<bool> = (0..n).map(|i| window.is_inner(i / column)).collect();
+    let mut points = vec![DVec2::ZERO; n];
+    let mut forces = Vec::with_capacity(n);
+    let mut grid = TorusGrid::new();
+    let mut sum = vec![DVec2::ZERO; offsets.len()];
+    let mut count = vec![0u32; offsets.len()];
+    for t in 0..params.iterations {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(BakeError::Cancelled);
+        }
+        for p in 0..parents {
+            let row = window.row(p);
+            for i in 0..column {
+                points[p * column + i] =
+                    (window.child(p, i) + offsets[row * column + i] - lo) * scale + DVec2::splat(0.1);
+            }
+        }
+        forces_of.compute(&mut grid, &points, spacing, &mask, &mut forces);
+        sum.fill(DVec2::ZERO);
+        count.fill(0);
+        let mut squares = 0.0;
+        let mut counted = 0usize;
+        for p in (0..parents).filter(|&p| window.is_inner(p)) {
+            let row = window.row(p);
+            for i in 0..column {
+                let f = forces[p * column + i];
+                sum[row * column + i] += f;
+                count[row * column + i] += 1;
+                squares += f.length_squared();
+                counted += 1;
+            }
+        }
+        let rms = (squares / counted.max(1) as f64).sqrt();
+        // Torus units → window units.
+        let s = forces_of.step(t, params.iterations, spacing, rms) / scale;
+        for (((o, &f), &c), &start) in offsets.iter_mut().zip(&sum).zip(&count).zip(starts) {
+            if c >= params.min_count.max(1) {
+                let moved = *o + f * (s / f64::from(c)) - start;
+                *o = start + moved.clamp(DVec2::splat(-reach), DVec2::splat(reach));
+            }
+        }
+        tick();
+    }
+    Ok(())
+}

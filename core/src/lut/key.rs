@@ -1,0 +1,99 @@
+//! Key designs of an offset table: what part of a parent tile's context selects its row
+//! (ALGORITHM.md §5 [choice]).
+//!
+//! A row holds the offsets of the parent's children in every rank-range column. The finer
+//! the key, the better the offsets can fit a child's actual neighbourhood, and the larger the
+//! table (rows × λ(λ−1)/2 offsets).
+
+use crate::sampling::ParentKey;
+use crate::tiling::RuleLibrary;
+
+/// How a parent tile is keyed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum KeyDesign {
+    /// The parent's shape alone (S = 11·λ rows for trihexes): the coarsest key.
+    Shape,
+    /// The grandparent's shape and the parent's rank in it (S·λ rows). This fixes the parent's
+    /// shape *and* its siblings, i.e. the part of its neighbourhood inside the grandparent: the
+    /// depth-1 structural index of the supplement (Eq. 9) with the shape standing for the
+    /// collar.
+    Position,
+}
+
+impl KeyDesign {
+    /// Every design, coarse to fine.
+    pub const ALL: [KeyDesign; 2] = [KeyDesign::Shape, KeyDesign::Position];
+
+    /// Its tag in table files.
+    pub fn tag(self) -> u8 {
+        match self {
+            KeyDesign::Shape => 0,
+            KeyDesign::Position => 1,
+        }
+    }
+
+    /// The design of a file tag.
+    pub fn from_tag(tag: u8) -> Option<KeyDesign> {
+        KeyDesign::ALL.into_iter().find(|d| d.tag() == tag)
+    }
+
+    /// Its name in reports and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            KeyDesign::Shape => "shape",
+            KeyDesign::Position => "position",
+        }
+    }
+
+    /// The design named `name`.
+    pub fn parse(name: &str) -> Option<KeyDesign> {
+        KeyDesign::ALL.into_iter().find(|d| d.name() == name)
+    }
+
+    /// Number of rows for a library with `shapes` shapes and subdivision factor `lambda`.
+    pub fn rows(self, shapes: usize, lambda: usize) -> usize {
+        match self {
+            KeyDesign::Shape => shapes,
+            KeyDesign::Position => shapes * lambda,
+        }
+    }
+
+    /// The row of `parent` (< [`KeyDesign::rows`]).
+    #[inline]
+    pub fn row(self, parent: ParentKey, lambda: usize) -> usize {
+        match self {
+            KeyDesign::Shape => parent.shape.index(),
+            KeyDesign::Position => parent.parent_shape.index() * lambda + parent.rank as usize,
+        }
+    }
+
+    /// The row of child `rank` of a parent keyed `parent` (the key that child has when it is a
+    /// parent itself): what column λ of `parent` derives from.
+    pub fn child_row(self, library: &RuleLibrary, parent: ParentKey, rank: usize) -> usize {
+        let child = library.rule(parent.shape).children()[rank].shape;
+        let lambda = library.subdivision().lambda() as usize;
+        self.row(ParentKey { shape: child, rank: rank as u32, parent_shape: parent.shape }, lambda)
+    }
+
+    /// A representative parent of every row: `keys()[row(k)] == k`'s row. For
+    /// [`KeyDesign::Position`] the parent's shape follows from the grandparent's rule.
+    pub fn parents(self, library: &RuleLibrary) -> Vec<ParentKey> {
+        let rules = library.rules();
+        match self {
+            KeyDesign::Shape => rules
+                .iter()
+                .map(|r| ParentKey { shape: r.shape(), rank: 0, parent_shape: r.shape() })
+                .collect(),
+            KeyDesign::Position => rules
+                .iter()
+                .flat_map(|g| {
+                    g.children().iter().enumerate().map(move |(j, c)| ParentKey {
+                        shape: c.shape,
+                        rank: j as u32,
+                        parent_shape: g.shape(),
+                    })
+                })
+                .collect(),
+        }
+    }
+}

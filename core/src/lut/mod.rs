@@ -1,0 +1,27 @@
+//! Offset lookup tables (ALGORITHM.md §5–6): per-child offsets, baked offline by the
+//! point-set optimizers, that give the samples the spectrum the user chose.
+//!
+//! - [`key`]: key designs, what selects a table row.
+//! - [`table`]: [`OffsetLut`], the in-memory table (an [`crate::sampling::OffsetTable`]).
+//! - [`file`]: the versioned, checksummed table file.
+//! - [`window`]: patches of the tiling the bake optimizes.
+//! - [`bake`]: the tied-parameter optimization that fills a table.
+
+pub mod bake;
+pub mod eval;
+pub mod file;
+pub mod key;
+pub mod table;
+pub mod window;
+
+pub use bake::{BakeError, BakeParams, Objective, Progress, bake};
+pub use file::{LutFileError, decode, encode, read_lut, write_lut};
+pub use key::KeyDesign;
+pub use table::{LutMeta, OffsetLut, TableError};
+
+#[cfg(test)]
+#[path = "study_tests.rs"]
+mod study_tests;
+
+#[cfg(test)]
+pub(crate) mod tests;

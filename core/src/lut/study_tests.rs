@@ -1,0 +1,155 @@
+//! Measurements behind the key-design study (ignored: minutes in release).
+
+use std::sync::atomic::AtomicBool;
+
+use super::bake::{bake_columns, initial_offsets, refine_offsets};
+use super::eval::{gbn_reference, max_radial_deviation, quality, uniform_windows};
+use super::*;
+use crate::sampling::{CentroidOffsets, Sampler};
+use crate::tiling::shipped::{LibraryKey, library};
+
+fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
+#[test]
+#[ignore]
+fn measure_bake() {
+    let lib = library(LibraryKey::default()).unwrap();
+    let design = KeyDesign::parse(&std::env::var("DESIGN").unwrap_or("shape".into())).unwrap();
+    let eval_columns = [1usize, 9, 18, 27, 36];
+    let columns: Vec<usize> = if env("ALL", 0) == 1 { (1..37).collect() } else { eval_columns.to_vec() };
+    let params = BakeParams {
+        parents: env("PARENTS", 4000),
+        iterations: env("ITERS", 60),
+        min_count: env("MIN_COUNT", 1),
+        ..BakeParams::full(1)
+    };
+    let reps = env("REPS", 4);
+    let reference = quality(0, &gbn_reference(4096, reps, 100), 3.0);
+    let gbn_curve = || {
+        let r = &reference.radial;
+        crate::optimize::Target::curve(crate::spectrum::RadialCurve {
+            label: "gbn".into(),
+            f_over_sqrt_n: r.f_over_sqrt_n.clone(),
+            power: r.power.clone(),
+            anisotropy_db: r.anisotropy_db.clone(),
+        })
+        .unwrap()
+    };
+    let objective = match std::env::var("TARGET") {
+        Ok(t) if t == "gbncurve" => {
+            Objective::Pcf { target: gbn_curve(), cutoff: env("CUTOFF", 4.0), step: env("STEP", 0.1) }
+        }
+        Ok(t) => Objective::for_target(&crate::optimize::Target::parse(&t).unwrap()),
+        Err(_) => Objective::Gbn {
+            sigma_factor: env("SIGMA", 0.7),
+            step: env("STEP", 0.6),
+            final_step_ratio: env("RATIO", 0.4),
+        },
+    };
+    let cancel = AtomicBool::new(false);
+    let t = std::time::Instant::now();
+    let shape_params = BakeParams { parents: env("SHAPE_PARENTS", params.parents), ..params };
+    let mut table = bake_columns(
+        lib,
+        KeyDesign::Shape,
+        &objective,
+        &shape_params,
+        &columns,
+        initial_offsets(lib, KeyDesign::Shape),
+        &cancel,
+        |_| {},
+    )
+    .unwrap();
+    eprintln!("bake shape {shape_params:?}: {:.1} s", t.elapsed().as_secs_f64());
+    if design != KeyDesign::Shape {
+        let t = std::time::Instant::now();
+        table = bake_columns(
+            lib,
+            design,
+            &objective,
+            &params,
+            &columns,
+            refine_offsets(lib, design, &table),
+            &cancel,
+            |_| {},
+        )
+        .unwrap();
+        eprintln!("bake {design:?} {params:?}: {:.1} s", t.elapsed().as_secs_f64());
+    }
+    let refine: usize = env("REFINE", 0);
+    if refine > 0 {
+        let t = std::time::Instant::now();
+        let pcf = Objective::Pcf {
+            target: gbn_curve(),
+            cutoff: env("CUTOFF", 4.0),
+            step: env("REFINE_STEP", 0.05),
+        };
+        let p = BakeParams { iterations: refine, ..params };
+        table = bake_columns(lib, design, &pcf, &p, &columns, table, &cancel, |_| {}).unwrap();
+        eprintln!(
+            "refine with pcf to the gbn curve, {refine} iterations: {:.1} s",
+            t.elapsed().as_secs_f64()
+        );
+    }
+    let lut = OffsetLut::from_offsets(lib, design, &table, LutMeta::default()).unwrap();
+    let sampler = Sampler::new(lib).unwrap();
+    eprintln!("gbn: p_low {:.4} peak {:.2} at {:.2}", reference.p_low, reference.peak, reference.peak_at);
+    for column in eval_columns {
+        let column = column as u32;
+        let none = quality(
+            column,
+            &uniform_windows(&sampler, &CentroidOffsets::new(lib), column, 4096, reps, 7).unwrap(),
+            3.0,
+        );
+        let q = quality(column, &uniform_windows(&sampler, &lut, column, 4096, reps, 7).unwrap(), 3.0);
+        eprintln!(
+            "r={column:2} n={:.0}: none p_low {:.4} peak {:.2}@{:.2} dev {:.2} | lut p_low {:.4} peak {:.2}@{:.2} dev {:.2}",
+            q.n,
+            none.p_low,
+            none.peak,
+            none.peak_at,
+            max_radial_deviation(&none.radial, &reference.radial, 2.5),
+            q.p_low,
+            q.peak,
+            q.peak_at,
+            max_radial_deviation(&q.radial, &reference.radial, 2.5)
+        );
+        if env("CURVES", 0) == 1 {
+            for ((f, a), b) in q
+                .radial
+                .f_over_sqrt_n
+                .iter()
+                .zip(&q.radial.power)
+                .zip(&reference.radial.power)
+                .take_while(|x| *x.0.0 <= 2.5)
+                .step_by(3)
+            {
+                eprint!(" {f:.2}:{a:.2}/{b:.2}");
+            }
+            eprintln!();
+        }
+        if let Some(nu0) = std::env::var("TARGET")
+            .ok()
+            .and_then(|t| t.strip_prefix("step:").and_then(|v| v.parse::<f64>().ok()))
+        {
+            let band = |lo: f64, hi: f64| {
+                let v: Vec<f64> = q
+                    .radial
+                    .f_over_sqrt_n
+                    .iter()
+                    .zip(&q.radial.power)
+                    .filter(|(f, _)| **f >= lo && **f < hi)
+                    .map(|(_, p)| *p)
+                    .collect();
+                v.iter().sum::<f64>() / v.len().max(1) as f64
+            };
+            eprintln!(
+                "      step: below 0.9ν0 {:.4}, above 1.3ν0 {:.3}",
+                band(0.0, 0.9 * nu0),
+                band(1.3 * nu0, 3.0)
+            );
+        }
+    }
+}

@@ -1,0 +1,270 @@
+//! The in-memory offset table: fixed-point offsets per row, rank-range column and rank, laid
+//! out so that one parent's children read adjacent memory (row, then column, then rank).
+
+use super::key::KeyDesign;
+use crate::DVec2;
+use crate::sampling::{CentroidOffsets, OffsetTable, ParentKey, complex_mul};
+use crate::tiling::{RuleLibrary, ShapeBounds};
+
+/// Fixed-point steps per mean spacing of a column's points: a stored offset is an i8 pair
+/// in units of q_r = spacing_r/128 (spacing_r = √(λ·m·(√3/2)/r) child-level lattice units, the
+/// mean spacing of r points per parent), relative to its starting position (the child's
+/// centroid; the parent's centroid for column 1), so it reaches ±127/128 of a spacing (an
+/// optimized point that moved farther would have swapped places with a neighbour) and the
+/// rounding (≤ 1/256 spacing per axis) is far below what a spectrum can see.
+pub const STEPS_PER_SPACING: f64 = 128.0;
+
+/// Largest stored step magnitude per axis.
+pub const MAX_STEPS: f64 = 127.0;
+
+/// The fixed-point unit q_r of column `column` (1 … λ − 1), child-level lattice units.
+pub fn quantum(library: &RuleLibrary, column: usize) -> f64 {
+    let lambda = f64::from(library.subdivision().lambda());
+    let m = library.shapes().polyhexes().cell_count() as f64;
+    (lambda * m * 3f64.sqrt() / 2.0 / column as f64).sqrt() / STEPS_PER_SPACING
+}
+
+/// Stored offsets per row: columns 1 … λ − 1, ranks below the column (a triangle).
+pub fn entries_per_row(lambda: usize) -> usize {
+    lambda * (lambda - 1) / 2
+}
+
+/// Index of (column, rank) in a row, column 1 … λ − 1, rank < column.
+#[inline]
+pub fn entry(column: usize, rank: usize) -> usize {
+    column * (column - 1) / 2 + rank
+}
+
+/// What produced a table (recorded in its file).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LutMeta {
+    /// The spectrum target, as given to `bake --target` (e.g. `gbn`, `step:0.5`).
+    pub target: String,
+    /// The optimizer and its parameters, one readable line.
+    pub optimizer: String,
+    /// The bake parameters (window sizes, rounds), one readable line.
+    pub params: String,
+    /// Root seed of the bake.
+    pub seed: u64,
+    /// The trihex version that baked it.
+    pub version: String,
+}
+
+/// Why a table cannot be built from given offsets.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TableError {
+    /// The offset array does not have rows × λ(λ−1)/2 entries.
+    #[error("offset table has {got} entries, the key design needs {expected}")]
+    Length {
+        /// Entries given.
+        got: usize,
+        /// Entries needed.
+        expected: usize,
+    },
+    /// An offset is not finite or does not fit the fixed-point range.
+    #[error("offset ({x}, {y}) at entry {index} is not finite or farther than one spacing from its start")]
+    OutOfRange {
+        /// Entry index.
+        index: usize,
+        /// Its x, lattice units.
+        x: f64,
+        /// Its y, lattice units.
+        y: f64,
+    },
+}
+
+/// A baked offset table (see [`crate::sampling::offsets`] for what an offset is).
+///
+/// Invariant: column λ is not stored but derived from the children's column 1 (R_λ at level
+/// k is R_1 at level k + 1), so a level transition moves no point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OffsetLut {
+    design: KeyDesign,
+    lambda: usize,
+    /// rows × [`entries_per_row`] fixed-point offsets (x, y) from the start, in q_r.
+    data: Vec<[i8; 2]>,
+    /// Per column 0 … λ − 1: q_r (index 0 unused).
+    quantum: Vec<f64>,
+    /// Per row: the start of column 1 (the parent's centroid relative to its rank-0 child's).
+    anchor: Vec<DVec2>,
+    /// rows × λ: column λ, child-level lattice units.
+    last: Vec<DVec2>,
+    max_offset: f64,
+    meta: LutMeta,
+    name: String,
+}
+
+impl OffsetLut {
+    /// The table of `library` from fixed-point offsets (rows × [`entries_per_row`], row-major).
+    pub fn from_fixed(
+        library: &RuleLibrary,
+        design: KeyDesign,
+        data: Vec<[i8; 2]>,
+        meta: LutMeta,
+    ) -> Result<OffsetLut, TableError> {
+        let lambda = library.subdivision().lambda() as usize;
+        let rows = design.rows(library.rules().len(), lambda);
+        let per_row = entries_per_row(lambda);
+        if data.len() != rows * per_row {
+            return Err(TableError::Length { got: data.len(), expected: rows * per_row });
+        }
+        let quantum = (0..lambda).map(|c| if c == 0 { 0.0 } else { quantum(library, c) }).collect();
+        let centroid = CentroidOffsets::new(library);
+        let anchor = design.parents(library).into_iter().map(|p| centroid.offset(p, 1, 0)).collect();
+        let mut lut = OffsetLut {
+            design,
+            lambda,
+            data,
+            quantum,
+            anchor,
+            last: Vec::new(),
+            max_offset: 0.0,
+            name: if meta.target.is_empty() { design.name().to_string() } else { meta.target.clone() },
+            meta,
+        };
+        lut.last = derive_last_column(library, &lut);
+        let mut max: f64 = lut.last.iter().map(|v| v.length()).fold(0.0, f64::max);
+        for row in 0..rows {
+            for column in 1..lambda {
+                for rank in 0..column {
+                    max = max.max(lut.row_offset(row, column, rank).length());
+                }
+            }
+        }
+        lut.max_offset = max;
+        Ok(lut)
+    }
+
+    /// The table of `library` from offsets in child-level lattice units (rounded to
+    /// [`QUANTUM`]). Errors: a wrong length, a non-finite or too large offset.
+    pub fn from_offsets(
+        library: &RuleLibrary,
+        design: KeyDesign,
+        offsets: &[DVec2],
+        meta: LutMeta,
+    ) -> Result<OffsetLut, TableError> {
+        let lambda = library.subdivision().lambda() as usize;
+        let per_row = entries_per_row(lambda);
+        let rows = design.rows(library.rules().len(), lambda);
+        if offsets.len() != rows * per_row {
+            return Err(TableError::Length { got: offsets.len(), expected: rows * per_row });
+        }
+        let centroid = CentroidOffsets::new(library);
+        let starts: Vec<DVec2> =
+            design.parents(library).into_iter().map(|p| centroid.offset(p, 1, 0)).collect();
+        let mut data = vec![[0i8; 2]; offsets.len()];
+        for (row, &anchor) in starts.iter().enumerate() {
+            for column in 1..lambda {
+                let q = quantum(library, column);
+                for rank in 0..column {
+                    let index = row * per_row + entry(column, rank);
+                    let v = offsets[index];
+                    let start = if column == 1 { anchor } else { DVec2::ZERO };
+                    data[index] =
+                        to_fixed((v - start) / q).ok_or(TableError::OutOfRange { index, x: v.x, y: v.y })?;
+                }
+            }
+        }
+        OffsetLut::from_fixed(library, design, data, meta)
+    }
+
+    /// The key design.
+    pub fn design(&self) -> KeyDesign {
+        self.design
+    }
+
+    /// λ.
+    pub fn lambda(&self) -> usize {
+        self.lambda
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.data.len() / entries_per_row(self.lambda)
+    }
+
+    /// The stored fixed-point offsets, row-major.
+    pub fn fixed(&self) -> &[[i8; 2]] {
+        &self.data
+    }
+
+    /// The stored offsets in child-level lattice units, row-major (columns 1 … λ − 1).
+    pub fn offsets(&self) -> Vec<DVec2> {
+        let mut out = Vec::with_capacity(self.data.len());
+        for row in 0..self.rows() {
+            for column in 1..self.lambda {
+                for rank in 0..column {
+                    out.push(self.row_offset(row, column, rank));
+                }
+            }
+        }
+        out
+    }
+
+    /// What baked it.
+    pub fn meta(&self) -> &LutMeta {
+        &self.meta
+    }
+
+    /// Bytes the offsets take on disk.
+    pub fn stored_bytes(&self) -> usize {
+        self.data.len() * 2
+    }
+
+    /// The offset of `row`, column 1 … λ (λ derived), `rank` < column.
+    #[inline]
+    pub fn row_offset(&self, row: usize, column: usize, rank: usize) -> DVec2 {
+        if column >= self.lambda {
+            return self.last[row * self.lambda + rank];
+        }
+        let v = self.data[row * entries_per_row(self.lambda) + entry(column, rank)];
+        let o = DVec2::new(f64::from(v[0]), f64::from(v[1])) * self.quantum[column];
+        if column == 1 { o + self.anchor[row] } else { o }
+    }
+}
+
+impl OffsetTable for OffsetLut {
+    #[inline]
+    fn offset(&self, parent: ParentKey, column: u32, rank: u32) -> DVec2 {
+        self.row_offset(self.design.row(parent, self.lambda), column as usize, rank as usize)
+    }
+
+    fn max_offset(&self) -> f64 {
+        self.max_offset
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+/// Steps to fixed point, or None if not finite or beyond ±[`MAX_STEPS`].
+fn to_fixed(steps: DVec2) -> Option<[i8; 2]> {
+    let q = |t: f64| {
+        let s = t.round();
+        (s.is_finite() && s.abs() <= MAX_STEPS).then_some(s as i8)
+    };
+    Some([q(steps.x)?, q(steps.y)?])
+}
+
+/// Column λ of every row: child j of a parent sits where that child's own column-1 sample
+/// (its rank-0 child) sits, expressed relative to the child's centroid in child-level units.
+fn derive_last_column(library: &RuleLibrary, lut: &OffsetLut) -> Vec<DVec2> {
+    let bounds = ShapeBounds::new(library);
+    let lambda = lut.lambda;
+    let alpha = library.subdivision().alpha().center();
+    let inv_alpha = DVec2::new(alpha.x, -alpha.y) / alpha.length_squared();
+    let mut last = Vec::with_capacity(lut.rows() * lambda);
+    for parent in lut.design.parents(library) {
+        for rank in 0..lambda {
+            let child = library.rule(parent.shape).children()[rank].shape;
+            let first = library.rule(child).children()[0];
+            let col1 = lut.row_offset(lut.design.child_row(library, parent, rank), 1, 0);
+            // Grandchild-level units, relative to α·(child's reference hex).
+            let sample = first.reference.center() + bounds.centroid_offset(first.shape) + col1;
+            let centroid = complex_mul(bounds.centroid_offset(child), alpha);
+            last.push(complex_mul(sample - centroid, inv_alpha));
+        }
+    }
+    last
+}

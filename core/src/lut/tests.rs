@@ -1,0 +1,204 @@
+//! Tests of tables, files and bakes (fast: tiny windows).
+
+use std::sync::OnceLock;
+use std::sync::atomic::AtomicBool;
+
+use super::bake::{bake_columns, initial_offsets};
+use super::eval::{quality, uniform_windows};
+use super::*;
+use crate::DVec2;
+use crate::sampling::{CentroidOffsets, OffsetTable, ParentKey, Sampler};
+use crate::tiling::RuleLibrary;
+use crate::tiling::shipped::{LibraryKey, library};
+
+fn lib() -> &'static RuleLibrary {
+    library(LibraryKey::default()).unwrap()
+}
+
+/// A tiny GBN bake of every column (shape key): seconds.
+fn tiny_params() -> BakeParams {
+    BakeParams { parents: 600, iterations: 8, ..BakeParams::quick(5) }
+}
+
+fn tiny_meta() -> LutMeta {
+    LutMeta {
+        target: "gbn".into(),
+        optimizer: "gbn test".into(),
+        params: tiny_params().describe(),
+        seed: 5,
+        version: "test".into(),
+    }
+}
+
+fn bake_tiny() -> OffsetLut {
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    bake(lib(), KeyDesign::Shape, &objective, &tiny_params(), tiny_meta(), &AtomicBool::new(false), |_| {})
+        .unwrap()
+}
+
+/// The tiny table, baked once per test process.
+pub(crate) fn tiny_table() -> &'static OffsetLut {
+    static TABLE: OnceLock<OffsetLut> = OnceLock::new();
+    TABLE.get_or_init(bake_tiny)
+}
+
+#[test]
+fn file_round_trips_canonically() {
+    let lut = tiny_table();
+    let bytes = encode(lib(), lut);
+    let back = decode(lib(), &bytes).unwrap();
+    assert_eq!(&back, lut);
+    assert_eq!(encode(lib(), &back), bytes);
+    assert_eq!(back.meta(), &tiny_meta());
+    assert_eq!(back.rows(), lib().rules().len());
+}
+
+#[test]
+fn damaged_files_are_refused_with_the_reason() {
+    let bytes = encode(lib(), tiny_table());
+    // A flipped offset byte: only the checksum can tell.
+    let mut flipped = bytes.clone();
+    let mid = bytes.len() / 2;
+    flipped[mid] ^= 0x10;
+    assert!(matches!(decode(lib(), &flipped), Err(LutFileError::Checksum { .. })));
+    // Truncated, empty, not a table, another format version.
+    assert!(matches!(decode(lib(), &bytes[..bytes.len() - 7]), Err(LutFileError::Length { .. })));
+    assert!(matches!(decode(lib(), &[]), Err(LutFileError::Magic)));
+    assert!(matches!(
+        decode(lib(), b"TRIHEXRL and more bytes than a header needs to have......"),
+        Err(LutFileError::Magic)
+    ));
+    let mut version = bytes.clone();
+    version[8] = 9;
+    assert!(matches!(decode(lib(), &version), Err(LutFileError::Version { found: 9 })));
+    // A table baked for another tiling (λ = 19) is refused before its length is trusted.
+    let other = library(LibraryKey { lambda: 19, ..LibraryKey::default() }).unwrap();
+    let err = decode(other, &bytes).unwrap_err();
+    assert!(matches!(err, LutFileError::Library { field: "λ", .. }), "{err}");
+    assert!(err.to_string().contains("another tiling"), "{err}");
+    // The unchanged file decodes (control).
+    assert!(decode(lib(), &bytes).is_ok());
+}
+
+#[test]
+fn a_quick_bake_is_reproducible_byte_for_byte_for_any_thread_count() {
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(bake_tiny);
+    assert_eq!(encode(lib(), &one), encode(lib(), tiny_table()));
+    // Another seed gives another table (control: the comparison can fail).
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    let params = BakeParams { seed: 6, ..tiny_params() };
+    let other =
+        bake(lib(), KeyDesign::Shape, &objective, &params, tiny_meta(), &AtomicBool::new(false), |_| {})
+            .unwrap();
+    assert_ne!(other.fixed(), tiny_table().fixed());
+}
+
+#[test]
+fn offsets_round_trip_within_the_quantum_and_out_of_range_is_refused() {
+    let lut = tiny_table();
+    let offsets = lut.offsets();
+    let again = OffsetLut::from_offsets(lib(), KeyDesign::Shape, &offsets, LutMeta::default()).unwrap();
+    assert_eq!(again.fixed(), lut.fixed());
+    let mut far = offsets.clone();
+    far[table::entry(5, 2)] = DVec2::new(40.0, 0.0);
+    assert!(matches!(
+        OffsetLut::from_offsets(lib(), KeyDesign::Shape, &far, LutMeta::default()),
+        Err(TableError::OutOfRange { .. })
+    ));
+    let mut nan = offsets;
+    nan[0] = DVec2::new(f64::NAN, 0.0);
+    assert!(OffsetLut::from_offsets(lib(), KeyDesign::Shape, &nan, LutMeta::default()).is_err());
+}
+
+/// Column λ of a row is where each child's own column-1 sample sits (R_λ at level k is R_1
+/// at level k + 1), and a table without optimization reproduces the centroid table exactly.
+#[test]
+fn the_initial_table_is_the_centroid_table() {
+    let lut = OffsetLut::from_offsets(
+        lib(),
+        KeyDesign::Position,
+        &initial_offsets(lib(), KeyDesign::Position),
+        LutMeta::default(),
+    )
+    .unwrap();
+    let centroid = CentroidOffsets::new(lib());
+    let lambda = lib().subdivision().lambda();
+    for parent in KeyDesign::Position.parents(lib()).into_iter().step_by(97) {
+        for column in [1, 2, 17, lambda - 1, lambda] {
+            for rank in 0..column {
+                let (a, b) = (lut.offset(parent, column, rank), centroid.offset(parent, column, rank));
+                assert!((a - b).length() < 1e-12, "{parent:?} column {column} rank {rank}: {a} vs {b}");
+            }
+        }
+    }
+}
+
+/// The bake is what makes the spectrum blue: column 9 sampled through the baked table has
+/// almost no low-frequency power, through the unbaked table (control) it has the centroids'.
+#[test]
+fn baking_removes_low_frequency_power_and_zero_iterations_does_not() {
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    let run = |iterations| {
+        let params = BakeParams { iterations, ..BakeParams::quick(2) };
+        let start = initial_offsets(lib(), KeyDesign::Shape);
+        let t = bake_columns(
+            lib(),
+            KeyDesign::Shape,
+            &objective,
+            &params,
+            &[9],
+            start,
+            &AtomicBool::new(false),
+            |_| {},
+        )
+        .unwrap();
+        let lut = OffsetLut::from_offsets(lib(), KeyDesign::Shape, &t, LutMeta::default()).unwrap();
+        let sampler = Sampler::new(lib()).unwrap();
+        quality(9, &uniform_windows(&sampler, &lut, 9, 1024, 3, 11).unwrap(), 2.0)
+    };
+    let baked = run(60);
+    let control = run(0);
+    println!("column 9: baked P_low {:.4}, control {:.4}", baked.p_low, control.p_low);
+    assert!(baked.p_low < 0.04, "baked P_low {}", baked.p_low);
+    assert!(control.p_low > 0.1, "control P_low {}", control.p_low);
+}
+
+#[test]
+fn a_cancelled_bake_stops_with_an_error() {
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    let cancel = AtomicBool::new(true);
+    let r = bake(lib(), KeyDesign::Shape, &objective, &tiny_params(), LutMeta::default(), &cancel, |_| {});
+    assert!(matches!(r, Err(BakeError::Cancelled)));
+}
+
+#[test]
+fn bad_parameters_are_refused() {
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    let no = AtomicBool::new(false);
+    for params in
+        [BakeParams { parents: 3, ..tiny_params() }, BakeParams { margin: f64::NAN, ..tiny_params() }]
+    {
+        let r = bake(lib(), KeyDesign::Shape, &objective, &params, LutMeta::default(), &no, |_| {});
+        assert!(matches!(r, Err(BakeError::Parameter { .. })), "{params:?}");
+    }
+    let bad = Objective::Gbn { sigma_factor: 0.0, step: 0.5, final_step_ratio: 0.5 };
+    assert!(matches!(
+        bake(lib(), KeyDesign::Shape, &bad, &tiny_params(), LutMeta::default(), &no, |_| {}),
+        Err(BakeError::Parameter { name: "sigma_factor", .. })
+    ));
+}
+
+#[test]
+fn key_rows_are_dense_and_parents_represent_them() {
+    let lambda = lib().subdivision().lambda() as usize;
+    for design in KeyDesign::ALL {
+        let parents = design.parents(lib());
+        assert_eq!(parents.len(), design.rows(lib().rules().len(), lambda));
+        for (row, p) in parents.iter().enumerate() {
+            assert_eq!(design.row(*p, lambda), row);
+        }
+        assert_eq!(KeyDesign::parse(design.name()), Some(design));
+        assert_eq!(KeyDesign::from_tag(design.tag()), Some(design));
+    }
+    let _: ParentKey = KeyDesign::Shape.parents(lib())[0];
+}

@@ -1,0 +1,200 @@
+//! `trihex bake` and `--lut FILE` on `sample` and `stipple`: a baked table is read back and
+//! moves the samples, bakes are reproducible to the byte, damaged tables and bad targets are
+//! refused, and no refused or cancelled bake leaves a file. Bakes use tiny parameters
+//! ([`TINY`]: well under a second on the default λ = 37 tiling), not a useful table.
+
+use std::path::Path;
+use std::process::Output;
+
+use trihex_tests::{assert_refused, read_xy, stderr, stdout, trihex};
+
+/// Bake flags small enough for a test: the shape key, 300 parents, 3 iterations a column.
+const TINY: [&str; 7] = ["--quick", "--parents", "300", "--iterations", "3", "--key", "shape"];
+
+/// Runs `trihex bake --target TARGET -o OUT` with [`TINY`] and `extra` arguments.
+fn bake(target: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["bake", "--target", target, "-o", out.to_str().unwrap()];
+    args.extend_from_slice(&TINY);
+    args.extend_from_slice(extra);
+    trihex(&args)
+}
+
+/// Runs `trihex sample --lut LUT -n 2000 --density-fn constant -o OUT` (the adaptive path, so
+/// that `none` and a table differ in the offsets only).
+fn sample(lut: &str, out: &Path) -> Output {
+    trihex(&["sample", "--lut", lut, "-n", "2000", "--density-fn", "constant", "-o", out.to_str().unwrap()])
+}
+
+/// Asserts success, returning stdout.
+fn ok(o: &Output, what: &str) -> String {
+    assert!(o.status.success(), "{what}: {}", stderr(o));
+    stdout(o)
+}
+
+#[test]
+fn a_baked_table_is_read_by_sample_and_stipple_and_moves_the_samples() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("gbn.thl");
+    let summary = ok(&bake("gbn", &table, &["--json"]), "bake");
+    let json: serde_json::Value = serde_json::from_str(summary.trim()).expect("one JSON object");
+    let bytes = std::fs::metadata(&table).unwrap().len();
+    assert_eq!(json["bytes"].as_u64(), Some(bytes), "{json}");
+    assert_eq!(json["file"].as_str(), Some(table.to_str().unwrap()), "{json}");
+    assert_eq!(json["key"], "shape", "{json}");
+    assert_eq!(json["target"], "gbn", "{json}");
+    assert_eq!(json["seed"].as_u64(), Some(1), "{json}");
+    assert!(json["rows"].as_u64().is_some_and(|r| r > 0) && json["seconds"].is_number(), "{json}");
+    assert!(std::fs::read(&table).unwrap().starts_with(b"TRIHEXLT"), "table magic");
+
+    let (with, without) = (dir.path().join("lut.csv"), dir.path().join("none.csv"));
+    ok(&sample(table.to_str().unwrap(), &with), "sample --lut FILE");
+    ok(&sample("none", &without), "sample --lut none");
+    let (a, b) = (read_xy(&with), read_xy(&without));
+    assert!((0.9..1.1).contains(&(a.len() as f64 / 2000.0)), "{} samples for 2000", a.len());
+    assert_ne!(a, b, "the table does not move the samples");
+    assert!(a.iter().all(|(x, y)| (0.0..1.0).contains(x) && (0.0..1.0).contains(y)), "outside [0,1)²");
+    // A uniform request (no density) also takes the table.
+    let uniform = dir.path().join("uniform.csv");
+    ok(
+        &trihex(&["sample", "--lut", table.to_str().unwrap(), "-n", "2000", "-o", uniform.to_str().unwrap()]),
+        "uniform",
+    );
+    assert_eq!(read_xy(&uniform), a, "a uniform request is the constant density's sampling");
+
+    let svg = dir.path().join("page.svg");
+    ok(
+        &trihex(&[
+            "stipple",
+            "default",
+            "-n",
+            "2000",
+            "--lut",
+            table.to_str().unwrap(),
+            "-o",
+            svg.to_str().unwrap(),
+        ]),
+        "stipple --lut FILE",
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("gbn.thl"), "the SVG metadata names the table");
+
+    // A table is tied to its tiling.
+    let o = trihex(&[
+        "sample",
+        "--lut",
+        table.to_str().unwrap(),
+        "--lambda",
+        "7",
+        "-n",
+        "500",
+        "-o",
+        with.to_str().unwrap(),
+    ]);
+    assert_refused(&o, "table of another tiling");
+    assert!(stderr(&o).contains("another tiling"), "{}", stderr(&o));
+}
+
+#[test]
+fn the_same_bake_twice_gives_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, c) = (dir.path().join("a.thl"), dir.path().join("b.thl"), dir.path().join("c.thl"));
+    let line = ok(&bake("step:0.4", &a, &[]), "bake a");
+    assert!(line.contains("a.thl") && line.contains("bytes") && line.contains("rows"), "summary: {line}");
+    ok(&bake("step:0.4", &b, &[]), "bake b");
+    ok(&bake("step:0.4", &c, &["--seed", "2"]), "bake c");
+    let bytes = std::fs::read(&a).unwrap();
+    assert_eq!(bytes, std::fs::read(&b).unwrap(), "same bake, different bytes");
+    assert_ne!(bytes, std::fs::read(&c).unwrap(), "the seed changes nothing");
+}
+
+#[test]
+fn damaged_tables_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("t.thl");
+    ok(&bake("gbn", &table, &[]), "bake");
+    let bytes = std::fs::read(&table).unwrap();
+    let out = dir.path().join("x.csv");
+
+    let mut flipped = bytes.clone();
+    flipped[bytes.len() / 2] ^= 0x10;
+    let damaged = dir.path().join("flipped.thl");
+    std::fs::write(&damaged, &flipped).unwrap();
+    let o = sample(damaged.to_str().unwrap(), &out);
+    assert_refused(&o, "flipped byte");
+    let err = stderr(&o);
+    assert!(err.contains("flipped.thl") && (err.contains("checksum") || err.contains("damaged")), "{err}");
+
+    let truncated = dir.path().join("truncated.thl");
+    std::fs::write(&truncated, &bytes[..bytes.len() - 100]).unwrap();
+    let o = sample(truncated.to_str().unwrap(), &out);
+    assert_refused(&o, "truncated");
+    let err = stderr(&o);
+    assert!(err.contains("truncated.thl") && err.contains("truncated"), "{err}");
+
+    let missing = dir.path().join("missing.thl");
+    let o = sample(missing.to_str().unwrap(), &out);
+    assert_refused(&o, "missing");
+    assert!(stderr(&o).contains("missing.thl"), "{}", stderr(&o));
+    let o = sample("blue", &out);
+    assert_refused(&o, "a shipped name not in this build");
+    assert!(stderr(&o).contains("--lut blue"), "{}", stderr(&o));
+    assert!(!out.exists(), "a refused run wrote its output");
+}
+
+#[test]
+fn bad_targets_and_outputs_are_refused_before_baking() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.thl");
+    for (target, what, needle) in [
+        ("nope", "unknown target", "nope"),
+        ("step:abc", "malformed step", "step:abc"),
+        ("peak:0.5", "peak without height and width", "peak:0.5"),
+        ("curve:no-such.csv", "missing curve file", "no-such.csv"),
+    ] {
+        let o = bake(target, &out, &[]);
+        assert_refused(&o, what);
+        assert!(stderr(&o).contains(needle), "{what}: {}", stderr(&o));
+        assert!(!out.exists(), "{what}: an output file was created");
+    }
+    for (flags, what) in [(["--key", "grandparent"], "unknown key"), (["--parents", "0"], "no parents")] {
+        let o = trihex(&[&["bake", "--target", "gbn", "-o", out.to_str().unwrap()][..], &flags].concat());
+        assert_refused(&o, what);
+        assert!(stderr(&o).contains(&flags.join(" ")), "{what}: {}", stderr(&o));
+        assert!(!out.exists(), "{what}: an output file was created");
+    }
+    // A missing folder fails at once, not after the bake (a full bake takes minutes).
+    let start = std::time::Instant::now();
+    let o =
+        trihex(&["bake", "--target", "gbn", "-o", dir.path().join("no/such/dir/x.thl").to_str().unwrap()]);
+    assert_refused(&o, "missing folder");
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+    assert!(start.elapsed().as_secs_f64() < 5.0, "the path was checked only after baking");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "files left behind");
+}
+
+/// Ctrl-C (SIGINT) during a full bake: exit code 2, a message saying so, and no file.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_bake_writes_nothing() {
+    use std::process::{Command, Stdio};
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("full.thl");
+    let child = Command::new(trihex_tests::trihex_bin())
+        .args(["bake", "--target", "gbn", "-o", out.to_str().unwrap()])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("trihex can be started");
+    // Time for the handler to be installed (the shipped library loads in milliseconds).
+    std::thread::sleep(Duration::from_millis(1500));
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().expect("kill");
+    assert!(status.success(), "kill -INT failed");
+    let start = Instant::now();
+    let o = child.wait_with_output().unwrap();
+    assert!(start.elapsed() < Duration::from_secs(30), "the bake did not stop promptly");
+    assert_refused(&o, "interrupted bake");
+    assert!(stderr(&o).contains("cancelled"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "an interrupted bake left a file");
+}
