@@ -11,6 +11,7 @@ mod density_error;
 mod gen_rules;
 mod input;
 mod lut_args;
+mod optimize;
 mod output;
 mod outputs;
 mod sample;
@@ -54,6 +55,8 @@ pub enum Command {
     Bench(bench::Args),
     /// Bakes an offset table (LUT) for a spectrum target, for `sample`/`stipple --lut`.
     Bake(bake::Args),
+    /// Runs one point-set optimizer alone from white noise (gbn, lloyd, or a spectrum target).
+    Optimize(optimize::Args),
 }
 
 /// Runs one subcommand.
@@ -69,6 +72,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Stipple(args) => stipple::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Bake(args) => bake::run(&args),
+        Command::Optimize(args) => optimize::run(&args),
     }
 }
 
