@@ -5,6 +5,12 @@
 //! - `image_2048_1e6`: camera.png upscaled to 2048² (nearest neighbour), 10⁶ points, with 1
 //!   and 2 threads and both thresholds; `iid/1t` is the white-noise baseline of the same
 //!   density (its alias table is built per call, as in `trihex bench`).
+//! - `image_2048_1e6_lut`: the same density and N, parent-mean threshold, 1 thread, without
+//!   table (`none/1t`, [`CentroidOffsets`]) and with a position-layout proxy table
+//!   (`position-proxy/1t`: [`KeyDesign::Position`], 15 059 rows ≈ 20 MB, deterministic
+//!   pseudo-random offsets over the stored range, as `trihex bench --lut-proxy position`). It
+//!   measures the cost of reading a table (layout, size, density at moved positions), not a
+//!   table's quality; the speed target is a throughput ratio ≥ 0.8.
 //! - `uniform_1e6`: the constant density on the unit square, 10⁶ points, 1 and 2 threads.
 //! - `sparse_1e6`: a 16384² page, white except for camera.png in a top-left block covering
 //!   5 % of it, against the 2048² image of the first group, both to 10⁶ points with 1 thread
@@ -35,7 +41,11 @@ use criterion::{BenchmarkGroup, BenchmarkId, Criterion, Throughput};
 use trihex::DVec2;
 use trihex::baseline::density_iid;
 use trihex::density::{Density, DensityGrid, DensityMapping, ImageDensity, ImageLimits, Procedural};
-use trihex::sampling::{Amount, CentroidOffsets, Request, SampleBuffers, Sampler, Threshold};
+use trihex::lut::bake::initial_offsets;
+use trihex::lut::table::{entries_per_row, entry, quantum};
+use trihex::lut::{KeyDesign, LutMeta, OffsetLut};
+use trihex::sampling::{Amount, CentroidOffsets, OffsetTable, Request, SampleBuffers, Sampler, Threshold};
+use trihex::seed::splitmix64;
 use trihex::tiling::{LibraryKey, library};
 
 /// Points requested in every case.
@@ -103,6 +113,18 @@ impl Tile {
         self.buffers.samples.len()
     }
 
+    /// As [`Tile::run`] with the offset table `offsets`.
+    fn run_with<D: Density + ?Sized, O: OffsetTable>(
+        &mut self,
+        density: &D,
+        offsets: &O,
+        threshold: Threshold,
+    ) -> usize {
+        let request = Request { amount: Amount::Count(N), region: None, threshold, seed: 1 };
+        self.sampler.sample_into(black_box(density), offsets, &request, &mut self.buffers).expect("sampling");
+        self.buffers.samples.len()
+    }
+
     /// Adds the benchmark `name/<threads>t` of sampling `density`, throughput in the points
     /// one run produces.
     fn bench<D: Density + ?Sized>(
@@ -140,6 +162,52 @@ fn image(c: &mut Criterion) {
         });
     }
     g.finish();
+    if threads() == 1 {
+        with_table(c, &mut tile, &dense);
+    }
+}
+
+/// The `image_2048_1e6_lut` group on `dense`: parent-mean without table and with the
+/// position-layout proxy, 1 thread.
+fn with_table(c: &mut Criterion, tile: &mut Tile, dense: &ImageDensity) {
+    let lib = library(LibraryKey::default()).expect("rule library");
+    let proxy = proxy_table(lib, KeyDesign::Position);
+    let centroids = CentroidOffsets::new(lib);
+    let mut g = c.benchmark_group("image_2048_1e6_lut");
+    settings(&mut g);
+    let points = tile.run_with(dense, &centroids, Threshold::ParentMean);
+    g.throughput(Throughput::Elements(points as u64));
+    g.bench_function(BenchmarkId::new("none", "1t"), |b| {
+        b.iter(|| tile.run_with(dense, &centroids, Threshold::ParentMean))
+    });
+    let points = tile.run_with(dense, &proxy, Threshold::ParentMean);
+    g.throughput(Throughput::Elements(points as u64));
+    g.bench_function(BenchmarkId::new("position-proxy", "1t"), |b| {
+        b.iter(|| tile.run_with(dense, &proxy, Threshold::ParentMean))
+    });
+    g.finish();
+}
+
+/// A table of `design` whose every stored offset is its start moved by a pseudo-random whole
+/// number of fixed-point steps in −100 … 100 per axis (deterministic; the proxy of `trihex
+/// bench --lut-proxy`): the speed of a lookup does not depend on the values.
+fn proxy_table(lib: &trihex::tiling::RuleLibrary, design: KeyDesign) -> OffsetLut {
+    let lambda = lib.subdivision().lambda() as usize;
+    let per_row = entries_per_row(lambda);
+    let mut offsets = initial_offsets(lib, design);
+    let rows = offsets.len() / per_row;
+    let step = |bits: u64| (bits % 201) as f64 - 100.0;
+    for column in 1..lambda {
+        let q = quantum(lib, column);
+        for row in 0..rows {
+            for rank in 0..column {
+                let index = row * per_row + entry(column, rank);
+                let h = splitmix64(0x7472_6968_6578_4c55 ^ index as u64);
+                offsets[index] += DVec2::new(step(h), step(h >> 32)) * q;
+            }
+        }
+    }
+    OffsetLut::from_offsets(lib, design, &offsets, LutMeta::default()).expect("proxy table")
 }
 
 fn uniform(c: &mut Criterion) {

@@ -33,8 +33,9 @@ static CANCEL: AtomicBool = AtomicBool::new(false);
     blue noise), `step:NU0` (power 0 below ν0, 1 above; ν0 ≤ 0.5639), `peak:NU0,HEIGHT,WIDTH` \
     (power 0 below ν0, a Gaussian peak of HEIGHT and WIDTH at ν0 decaying to 1), `curve:FILE.csv` \
     (a radial curve CSV: `f_over_sqrtN,radial_mean_power,…` as the spectrum curves).\n\nThe full bake (40 000 parents, 200 \
-    iterations per column) takes minutes; --quick (4 000 parents, 60 iterations) is for trying \
-    targets. Ctrl-C cancels: nothing is written. The table is tied to its tiling: give \
+    iterations per column) of the position key takes about an hour on 2 cores for gbn and about \
+    twice that for pair-correlation targets; --quick (4 000 parents, 60 iterations) takes \
+    minutes and is for trying targets. Ctrl-C cancels: nothing is written. The table is tied to its tiling: give \
     `sample`/`stipple` the same --lambda, --polyhex and --regular.")]
 pub struct Args {
     /// The spectrum target: `gbn`, `step:NU0`, `peak:NU0,HEIGHT,WIDTH` or `curve:FILE.csv`.

@@ -4,11 +4,13 @@
 //! (uniform) and §4 (images). Also the one-time density builds and the large sparse case.
 //!
 //! - [`timing`]: the thread pools, single timed runs, medians, the load average.
+//! - [`lut`]: the offset table of `--lut` / `--lut-proxy`, measured beside no table.
 //! - [`cases`]: the densities (uniform, image files, the sparse page and its dense twin).
 //! - [`measure`]: (method, density, N) cases, timed interleaved, and their errors.
 //! - [`report`]: rows, text tables, CSV and JSON.
 
 mod cases;
+mod lut;
 mod measure;
 mod report;
 mod timing;
@@ -20,11 +22,12 @@ use anyhow::{Context, Result};
 use trihex::density::{DensityGrid, Procedural};
 use trihex::sampling::{CentroidOffsets, Sampler};
 
+use super::lut_args;
 use super::output::MAX_POINTS;
 use super::tiling_args::TilingArgs;
 use cases::ImageCase;
 use measure::{Bench, Case, Errors, Method, Target};
-use report::{Report, Row, SparseReport, add_iid_ratios};
+use report::{Report, Row, SparseReport, add_iid_ratios, add_lut_ratios};
 
 /// Default sizes of the uniform square.
 const UNIFORM_SIZES: [usize; 5] = [1_000, 10_000, 100_000, 1_000_000, 10_000_000];
@@ -61,6 +64,19 @@ Methods: trihex-childpoint and trihex-parentmean (the tile sampler, --lut none, 
 buffers), iid (independent samples of the density, alias method) and jitter (stratified jitter \
 of the density); the baselines allocate their output and build their tables on every call (the \
 iid setup is reported with the builds).
+
+With a table (--lut FILE.thl, or --lut-proxy position|shape), every density and N also gets \
+trihex-childpoint+lut and trihex-parentmean+lut: the same tile-sampler methods reading that \
+table, measured interleaved with the rest (the large sparse case too). Each +lut row carries \
+throughput_vs_nolut_1t and throughput_vs_nolut_all (JSON keys and extra CSV columns, only in runs \
+with a table): its median throughput over that of the same method without table, same density, N \
+and run (speed target ≥ 0.80); the text report lists them in a table of their own and the JSON \
+names the table under \"lut\". A proxy is built in memory for the run's tiling: the key design's \
+full table (position: S·λ rows, ≈ 20 MB at λ = 37; shape: S rows) with deterministic \
+pseudo-random offsets over the stored range (±100 of ±127 steps). It measures a table's layout \
+and size, not its quality: a lookup costs the same whatever the values, and the non-zero offsets \
+make the sampler evaluate the density at moved positions as a real table does, but the errors of \
+the +lut rows of a proxy are those of noise.
 
 Errors: density error relL2 on a 32×32 cell grid and its ratio to the i.i.d. floor for image \
 densities (METRICS.md §4); P_low and mean anisotropy (dB) in the central window [0.25, 0.75)² \
@@ -102,6 +118,14 @@ pub struct Args {
     /// Print the whole report as one JSON object instead of the tables.
     #[arg(long)]
     json: bool,
+    /// Also measure the tile-sampler methods with this offset table (`+lut` rows, as in
+    /// `trihex sample --lut`): none (no extra rows) or a table file from `trihex bake`.
+    #[arg(long, value_name = "none|FILE.thl", default_value = lut_args::NONE)]
+    lut: String,
+    /// Like --lut with an in-memory table of this key design holding pseudo-random offsets:
+    /// measures a table's layout and size (speed), not its quality. Not with --lut.
+    #[arg(long, value_name = "DESIGN", value_enum, conflicts_with = "lut")]
+    lut_proxy: Option<lut::ProxyDesign>,
 }
 
 /// Parses a point count: an integer, or a number like `1e5` that is one, from 1 to
@@ -129,12 +153,17 @@ pub fn run(args: &Args) -> Result<()> {
     let files = cases::image_files(&args.images)?;
     let key = args.tiling.key()?;
     let library = args.tiling.library()?;
+    let lut = lut::select(&args.lut, args.lut_proxy, library)?;
+    let lut_label = lut.as_ref().map(|l| l.label.clone());
     let bench = Bench {
         sampler: Sampler::new(library).context("sampler")?,
         offsets: CentroidOffsets::new(library),
+        lut,
         pools: timing::pools()?,
         reps,
     };
+    let with_lut = bench.lut.is_some();
+    let all_methods = Method::with_lut(&Method::ALL, with_lut);
     let progress = std::io::stderr().is_terminal() && !args.json;
     let load_before = timing::load_average();
     let mut rows = Vec::new();
@@ -144,7 +173,7 @@ pub fn run(args: &Args) -> Result<()> {
     let target =
         Target { name: "uniform", density: &uniform, grid: Some(&unit_grid), errors: Errors::Spectrum };
     for &n in &uniform_sizes {
-        rows.extend(group(&bench, &[&target], &Method::ALL, n, progress)?);
+        rows.extend(group(&bench, &[&target], &all_methods, n, progress)?);
     }
 
     let mut builds = Vec::new();
@@ -161,7 +190,7 @@ pub fn run(args: &Args) -> Result<()> {
             errors: Errors::Cells,
         };
         for &n in &image_sizes {
-            rows.extend(group(&bench, &[&target], &Method::ALL, n, progress)?);
+            rows.extend(group(&bench, &[&target], &all_methods, n, progress)?);
         }
         builds.push(case.build.clone());
         images.push(case);
@@ -183,6 +212,7 @@ pub fn run(args: &Args) -> Result<()> {
     let load_average = [load_before, timing::load_average()];
     let report = Report {
         library: key.to_string(),
+        lut: lut_label,
         threads: bench.threads(),
         reps,
         load_average,
@@ -226,6 +256,8 @@ fn group<D: trihex::density::Density + ?Sized>(
         let end = rows[start..].iter().position(|r| r.density != t.name).map_or(rows.len(), |e| start + e);
         add_iid_ratios(&mut rows[start..end]);
     }
+    let pairs: Vec<_> = methods.iter().filter_map(|m| Some((m.name(), m.without_lut()?.name()))).collect();
+    add_lut_ratios(&mut rows, &pairs);
     Ok(rows)
 }
 
@@ -253,7 +285,8 @@ fn sparse_versus_dense(
         cases::sparse(&src.density, sparse_side, SPARSE_FRACTION),
     )?;
     let (dense_target, sparse_target) = (timing_only(&dense), timing_only(&sparse));
-    let rows = group(bench, &[&dense_target, &sparse_target], &Method::TRIHEX, case.n, progress)?;
+    let methods = Method::with_lut(&Method::TRIHEX, bench.lut.is_some());
+    let rows = group(bench, &[&dense_target, &sparse_target], &methods, case.n, progress)?;
     let method = Method::TrihexChildPoint.name();
     let pick = |name: &str| {
         rows.iter()

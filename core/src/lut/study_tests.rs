@@ -17,8 +17,10 @@ fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
 fn measure_bake() {
     let lib = library(LibraryKey::default()).unwrap();
     let design = KeyDesign::parse(&std::env::var("DESIGN").unwrap_or("shape".into())).unwrap();
-    let eval_columns = [1usize, 9, 18, 27, 36];
-    let columns: Vec<usize> = if env("ALL", 0) == 1 { (1..37).collect() } else { eval_columns.to_vec() };
+    let eval_columns: Vec<usize> = std::env::var("COLUMNS")
+        .map(|c| c.split(',').map(|v| v.parse().unwrap()).collect())
+        .unwrap_or(vec![1, 9, 18, 27, 36]);
+    let columns: Vec<usize> = if env("ALL", 0) == 1 { (1..37).collect() } else { eval_columns.clone() };
     let params = BakeParams {
         parents: env("PARENTS", 4000),
         iterations: env("ITERS", 60),
@@ -96,7 +98,7 @@ fn measure_bake() {
     let lut = OffsetLut::from_offsets(lib, design, &table, LutMeta::default()).unwrap();
     let sampler = Sampler::new(lib).unwrap();
     eprintln!("gbn: p_low {:.4} peak {:.2} at {:.2}", reference.p_low, reference.peak, reference.peak_at);
-    for column in eval_columns {
+    for &column in &eval_columns {
         let column = column as u32;
         let none = quality(
             column,

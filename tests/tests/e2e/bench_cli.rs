@@ -1,5 +1,6 @@
 //! `trihex bench`: the CSV and JSON contract of a quick run, an error control (the tile
-//! sampler beats i.i.d. on camera.png, the i.i.d. baseline sits at its own floor), and bad flags.
+//! sampler beats i.i.d. on camera.png, the i.i.d. baseline sits at its own floor), the
+//! with-table rows of `--lut-proxy`, and bad flags (a missing `--lut` file among them).
 
 use std::collections::HashMap;
 
@@ -137,4 +138,75 @@ fn bad_flags_are_refused() {
     ] {
         assert_refused(&trihex(args), what);
     }
+}
+
+#[test]
+fn lut_proxy_adds_the_with_table_rows_and_their_throughput_ratios() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("bench.csv");
+    let camera = workspace_root().join("resources/images/camera.png");
+    let o = trihex(&[
+        "bench",
+        "--quick",
+        "--sizes",
+        "1e3",
+        "--reps",
+        "1",
+        "--no-sparse",
+        "--images",
+        camera.to_str().unwrap(),
+        "--lut-proxy",
+        "shape",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (header, rows) = read_rows(&csv);
+    assert_eq!(header, format!("{HEADER},throughput_vs_nolut_1t,throughput_vs_nolut_all"));
+    assert_eq!(rows.len(), 2 * (METHODS.len() + 2), "rows: {rows:?}");
+    let json: Value = serde_json::from_str(&stdout(&o)).expect("one JSON object");
+    assert!(json["lut"].as_str().is_some_and(|l| l.starts_with("shape proxy")), "{}", json["lut"]);
+    let json_rows = json["rows"].as_array().expect("rows");
+    assert_eq!(json_rows.len(), rows.len());
+    for density in ["uniform", "camera"] {
+        for method in ["trihex-childpoint+lut", "trihex-parentmean+lut"] {
+            let r = json_rows
+                .iter()
+                .find(|r| r["method"] == method && r["density"] == density && r["n"] == 1000)
+                .unwrap_or_else(|| panic!("no JSON row {method} / {density}"));
+            for key in ["throughput_vs_nolut_1t", "throughput_vs_nolut_all", "ms_1t", "pts_per_s_1t"] {
+                assert!(r[key].as_f64().is_some_and(|v| v.is_finite() && v > 0.0), "{key} in {r}");
+            }
+            let c = find(&rows, method, density, 1000);
+            assert!(num(c, "throughput_vs_nolut_1t") > 0.0, "{c:?}");
+        }
+        // The rows without table keep their schema: no ratio key, empty CSV cells.
+        let base = json_rows.iter().find(|r| r["method"] == "trihex-childpoint" && r["density"] == density);
+        assert!(base.is_some_and(|r| r.get("throughput_vs_nolut_1t").is_none()), "{base:?}");
+        assert!(find(&rows, "iid", density, 1000)["throughput_vs_nolut_1t"].is_empty());
+    }
+}
+
+#[test]
+fn a_missing_lut_file_fails_before_measuring_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("bench.csv");
+    let missing = dir.path().join("no-such-table.thl");
+    let camera = workspace_root().join("resources/images/camera.png");
+    let o = trihex(&[
+        "bench",
+        "--quick",
+        "--images",
+        camera.to_str().unwrap(),
+        "--lut",
+        missing.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_refused(&o, "missing --lut file");
+    assert!(stderr(&o).contains(missing.to_str().unwrap()), "{}", stderr(&o));
+    assert!(!csv.exists(), "a report was written");
+    assert_refused(&trihex(&["bench", "--lut", "x.thl", "--lut-proxy", "shape"]), "--lut with --lut-proxy");
+    assert_refused(&trihex(&["bench", "--lut-proxy", "fine"]), "unknown proxy design");
 }

@@ -2,7 +2,7 @@
 //! timed together with one thread and with all threads, and the errors of their output
 //! (METRICS.md §1, §4, §5).
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use trihex::DVec2;
 use trihex::baseline::{DensitySampleError, density_iid, density_jittered};
 use trihex::density::{Density, DensityGrid};
@@ -13,6 +13,7 @@ use trihex::spectrum::{
     periodogram, radial_spectrum,
 };
 
+use super::lut::Lut;
 use super::report::Row;
 use super::timing::{Pool, Timing, median, timed};
 use crate::cli::input::Window;
@@ -43,6 +44,10 @@ pub enum Method {
     Iid,
     /// Stratified jitter of the density ([`density_jittered`]).
     Jitter,
+    /// [`Method::TrihexChildPoint`] reading the run's offset table (`--lut`, `--lut-proxy`).
+    TrihexChildPointLut,
+    /// [`Method::TrihexParentMean`] reading the run's offset table.
+    TrihexParentMeanLut,
 }
 
 impl Method {
@@ -53,6 +58,30 @@ impl Method {
     /// The tile-sampler methods.
     pub const TRIHEX: [Method; 2] = [Method::TrihexChildPoint, Method::TrihexParentMean];
 
+    /// `methods`, each tile-sampler method followed by its with-table twin when `lut`.
+    pub fn with_lut(methods: &[Method], lut: bool) -> Vec<Method> {
+        methods
+            .iter()
+            .flat_map(|&m| {
+                let twin = match m {
+                    Method::TrihexChildPoint => Some(Method::TrihexChildPointLut),
+                    Method::TrihexParentMean => Some(Method::TrihexParentMeanLut),
+                    _ => None,
+                };
+                std::iter::once(m).chain(twin.filter(|_| lut))
+            })
+            .collect()
+    }
+
+    /// The same method without offset table, for a with-table method.
+    pub fn without_lut(self) -> Option<Method> {
+        match self {
+            Method::TrihexChildPointLut => Some(Method::TrihexChildPoint),
+            Method::TrihexParentMeanLut => Some(Method::TrihexParentMean),
+            _ => None,
+        }
+    }
+
     /// The name in the tables.
     pub fn name(self) -> &'static str {
         match self {
@@ -60,13 +89,15 @@ impl Method {
             Method::TrihexParentMean => "trihex-parentmean",
             Method::Iid => "iid",
             Method::Jitter => "jitter",
+            Method::TrihexChildPointLut => "trihex-childpoint+lut",
+            Method::TrihexParentMeanLut => "trihex-parentmean+lut",
         }
     }
 
     fn threshold(self) -> Option<Threshold> {
         match self {
-            Method::TrihexChildPoint => Some(Threshold::ChildPoint),
-            Method::TrihexParentMean => Some(Threshold::ParentMean),
+            Method::TrihexChildPoint | Method::TrihexChildPointLut => Some(Threshold::ChildPoint),
+            Method::TrihexParentMean | Method::TrihexParentMeanLut => Some(Threshold::ParentMean),
             Method::Iid | Method::Jitter => None,
         }
     }
@@ -147,7 +178,15 @@ impl<'a, D: Density + ?Sized> Case<'a, D> {
         let density = self.target.density;
         match &mut self.state {
             State::Tile(request, buffers) => {
-                pool.install(|| bench.sampler.sample_into(density, &bench.offsets, request, buffers))?;
+                match (self.method.without_lut(), &bench.lut) {
+                    (Some(_), Some(lut)) => pool.install(|| {
+                        bench.sampler.sample_into(density, lut.table.as_ref(), request, buffers)
+                    })?,
+                    (Some(_), None) => bail!("{}: no offset table given", self.method.name()),
+                    (None, _) => {
+                        pool.install(|| bench.sampler.sample_into(density, &bench.offsets, request, buffers))?
+                    }
+                };
                 Ok(buffers.samples.len())
             }
             State::Baseline(sample, grid, out) => {
@@ -177,6 +216,8 @@ pub struct Bench<'a> {
     pub sampler: Sampler<'a>,
     /// Tile centroids, no optimized offsets (`--lut none`).
     pub offsets: CentroidOffsets,
+    /// The table of the `+lut` methods (`--lut FILE`, `--lut-proxy`), if any.
+    pub lut: Option<Lut>,
     /// The pools: 1 thread first, then all threads (if more than 1).
     pub pools: Vec<Pool>,
     /// Timed runs per median.

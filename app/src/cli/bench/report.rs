@@ -19,6 +19,10 @@ const BUSY_LOAD: f64 = 0.5;
 pub const CSV_HEADER: &str = "method,density,n,points,ms_1t,ms_all,pts_per_s_1t,pts_per_s_all,speedup,\
 vs_iid_1t,vs_iid_all,rel_l2,error_ratio,p_low,aniso_mean_db";
 
+/// The CSV columns appended when the run has an offset table (`--lut FILE`, `--lut-proxy`):
+/// the [`Row`] fields `throughput_vs_nolut_*`, filled on the `+lut` rows.
+pub const CSV_LUT_COLUMNS: &str = "throughput_vs_nolut_1t,throughput_vs_nolut_all";
+
 /// One (method, density, N) measurement. Times are medians in milliseconds; `None` is an
 /// empty CSV cell (JSON null): not measured for this density or size.
 #[derive(Clone, Debug, Serialize)]
@@ -53,6 +57,14 @@ pub struct Row {
     pub p_low: Option<f64>,
     /// Mean anisotropy over [0.5, 2.5]√N in the central window, dB (uniform, N ≤ 10⁵).
     pub aniso_mean_db: Option<f64>,
+    /// `+lut` rows only (absent from the JSON otherwise): this row's `pts_per_s_1t` over that
+    /// of the same method without table, same density and N, same run (medians; ≥ 0.8 is the
+    /// speed target).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub throughput_vs_nolut_1t: Option<f64>,
+    /// As `throughput_vs_nolut_1t`, all threads.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub throughput_vs_nolut_all: Option<f64>,
 }
 
 impl Row {
@@ -74,10 +86,22 @@ impl Row {
             error_ratio: None,
             p_low: None,
             aniso_mean_db: None,
+            throughput_vs_nolut_1t: None,
+            throughput_vs_nolut_all: None,
         }
     }
 
-    fn csv_line(&self) -> String {
+    /// The CSV line; with the [`CSV_LUT_COLUMNS`] when `lut`.
+    fn csv_line(&self, lut: bool) -> String {
+        let line = self.base_csv_line();
+        if !lut {
+            return line;
+        }
+        let opt = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
+        format!("{line},{},{}", opt(self.throughput_vs_nolut_1t), opt(self.throughput_vs_nolut_all))
+    }
+
+    fn base_csv_line(&self) -> String {
         let opt = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
         format!(
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -108,6 +132,25 @@ pub fn add_iid_ratios(group: &mut [Row]) {
     for r in group {
         r.vs_iid_1t = Some(r.ms_1t / iid.0);
         r.vs_iid_all = Some(r.ms_all / iid.1);
+    }
+}
+
+/// Fills `throughput_vs_nolut_*` of every with-table row of `rows` from the row of the same
+/// method without table, density and N (measured in the same group, interleaved).
+pub fn add_lut_ratios(rows: &mut [Row], pairs: &[(&'static str, &'static str)]) {
+    for i in 0..rows.len() {
+        let Some(&(_, base)) = pairs.iter().find(|(lut, _)| *lut == rows[i].method) else {
+            continue;
+        };
+        let Some(b) =
+            rows.iter().find(|b| b.method == base && b.density == rows[i].density && b.n == rows[i].n)
+        else {
+            continue;
+        };
+        let (one, all) = (b.pts_per_s_1t, b.pts_per_s_all);
+        let r = &mut rows[i];
+        r.throughput_vs_nolut_1t = Some(r.pts_per_s_1t / one);
+        r.throughput_vs_nolut_all = Some(r.pts_per_s_all / all);
     }
 }
 
@@ -168,6 +211,10 @@ impl SparseReport {
 pub struct Report {
     /// The tiling system sampled.
     pub library: String,
+    /// The offset table of the `+lut` rows (`--lut FILE`, `--lut-proxy`), one line; absent
+    /// from the JSON without one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lut: Option<String>,
     /// Threads of the "all threads" columns.
     pub threads: usize,
     /// Timed runs per median (after one untimed warm-up).
@@ -188,9 +235,14 @@ impl Report {
     /// Writes the rows as CSV ([`CSV_HEADER`]), atomically.
     pub fn write_csv(&self, path: &Path) -> Result<()> {
         write_atomically(path, |w| {
-            writeln!(w, "{CSV_HEADER}")?;
+            let lut = self.lut.is_some();
+            if lut {
+                writeln!(w, "{CSV_HEADER},{CSV_LUT_COLUMNS}")?;
+            } else {
+                writeln!(w, "{CSV_HEADER}")?;
+            }
             for r in &self.rows {
-                writeln!(w, "{}", r.csv_line())?;
+                writeln!(w, "{}", r.csv_line(lut))?;
             }
             Ok(())
         })
@@ -201,11 +253,13 @@ impl Report {
     pub fn text(&self) -> String {
         let t = self.threads;
         let mut s = format!(
-            "trihex bench: {}, --lut none; medians of {} interleaved run(s) after 1 warm-up; 1 and {t} \
-             thread(s)\n\
+            "trihex bench: {}, --lut none{}; medians of {} interleaved run(s) after 1 warm-up; 1 and \
+             {t} thread(s)\n\
              times in ms; /iid: time over the iid baseline's in this run; err/floor: relL2 over the \
              i.i.d. floor (B = 32); P_low, aniso: central window [0.25, 0.75)², N ≤ 10⁵\n",
-            self.library, self.reps
+            self.library,
+            self.lut.as_ref().map_or_else(String::new, |l| format!(" and (+lut rows) {l}")),
+            self.reps
         );
         if let [Some(before), Some(after)] = self.load_average {
             s.push_str(&format!(
@@ -258,6 +312,29 @@ impl Report {
             })
             .collect();
         table(&mut s, &head, &cells, 2);
+
+        let lut_rows: Vec<&Row> = self.rows.iter().filter(|r| r.throughput_vs_nolut_1t.is_some()).collect();
+        if !lut_rows.is_empty() {
+            s.push_str(
+                "\nwith table / without: throughput of each +lut row over the same method without table \
+                 (medians, same run; target ≥ 0.80)\n",
+            );
+            let head = ["method", "density", "N", "1t", &format!("{t}t")].map(str::to_owned);
+            let ratio = |v: Option<f64>| v.map_or_else(|| "–".to_owned(), |v| format!("{v:.2}"));
+            let cells: Vec<[String; 5]> = lut_rows
+                .iter()
+                .map(|r| {
+                    [
+                        r.method.to_owned(),
+                        r.density.clone(),
+                        sci(r.n as f64),
+                        ratio(r.throughput_vs_nolut_1t),
+                        ratio(r.throughput_vs_nolut_all),
+                    ]
+                })
+                .collect();
+            table(&mut s, &head, &cells, 2);
+        }
 
         s.push_str("\ndensity builds (block layout + max/sum pyramid, decoding excluded; iid setup: its alias table)\n");
         let head = ["density", "pixels", "non-zero", "runs", "build ms", "mip MiB", "iid setup ms"]
@@ -377,9 +454,27 @@ mod tests {
 
     #[test]
     fn csv_lines_match_the_header_and_leave_missing_values_empty() {
-        let line = row("iid", 1.0, 1.0).csv_line();
+        let line = row("iid", 1.0, 1.0).csv_line(false);
         assert_eq!(line.split(',').count(), CSV_HEADER.split(',').count());
         assert!(line.ends_with(",,,,,,"), "{line}");
+        let line = row("iid", 1.0, 1.0).csv_line(true);
+        assert_eq!(
+            line.split(',').count(),
+            CSV_HEADER.split(',').count() + CSV_LUT_COLUMNS.split(',').count()
+        );
+    }
+
+    #[test]
+    fn lut_ratios_are_throughputs_against_the_same_method_without_table() {
+        let mut g = [
+            row("trihex-childpoint", 1.0, 0.5),
+            row("iid", 4.0, 2.0),
+            row("trihex-childpoint+lut", 1.25, 1.0),
+        ];
+        add_lut_ratios(&mut g, &[("trihex-childpoint+lut", "trihex-childpoint")]);
+        assert_eq!(g[2].throughput_vs_nolut_1t, Some(0.8));
+        assert_eq!(g[2].throughput_vs_nolut_all, Some(0.5));
+        assert!(g[..2].iter().all(|r| r.throughput_vs_nolut_1t.is_none()));
     }
 
     #[test]
