@@ -53,6 +53,18 @@ pub enum Objective {
         /// RMS move of the first step, mean spacings.
         step: f64,
     },
+    /// Pair-correlation matching of a measured g (distances `s` in mean spacings), e.g. the
+    /// GBN optimizer's own; steps as [`Objective::Pcf`].
+    MatchPairs {
+        /// Distances, mean spacings, increasing.
+        s: Vec<f64>,
+        /// g at `s`.
+        g: Vec<f64>,
+        /// Pair cutoff, mean spacings.
+        cutoff: f64,
+        /// RMS move of the first step, mean spacings.
+        step: f64,
+    },
 }
 
 impl Objective {
@@ -75,6 +87,9 @@ impl Objective {
             }
             Objective::Pcf { target, cutoff, step } => {
                 format!("pcf-match target={} cutoff={cutoff} step={step}", target.to_text())
+            }
+            Objective::MatchPairs { s, cutoff, step, .. } => {
+                format!("pcf-match measured g ({} nodes) cutoff={cutoff} step={step}", s.len())
             }
         }
     }
@@ -311,7 +326,7 @@ fn check(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
                 return bad("final_step_ratio", *final_step_ratio, "in (0, 1]");
             }
         }
-        Objective::Pcf { step, .. } => {
+        Objective::Pcf { step, .. } | Objective::MatchPairs { step, .. } => {
             if !(step.is_finite() && *step > 0.0 && *step <= 1.0) {
                 return bad("step", *step, "in (0, 1] mean spacings");
             }
@@ -334,6 +349,9 @@ impl Forces {
             }
             Objective::Pcf { target, cutoff, step } => {
                 Forces::Pcf { forces: PairForces::new(target, *cutoff)?, step: *step }
+            }
+            Objective::MatchPairs { s, g, cutoff, step } => {
+                Forces::Pcf { forces: PairForces::from_pair_correlation(s, g, *cutoff)?, step: *step }
             }
         })
     }

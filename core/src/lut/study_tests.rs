@@ -39,7 +39,14 @@ fn measure_bake() {
         })
         .unwrap()
     };
+    let gbn_pairs = |step: f64| {
+        let sets = gbn_reference(4096, 10, 200);
+        let refs: Vec<&[crate::DVec2]> = sets.iter().map(Vec::as_slice).collect();
+        let pc = crate::spectrum::pair_correlation(&refs, 5.0 / 64.0, 200).unwrap();
+        Objective::MatchPairs { s: pc.r_times_sqrt_n(), g: pc.g.clone(), cutoff: env("CUTOFF", 4.0), step }
+    };
     let objective = match std::env::var("TARGET") {
+        Ok(t) if t == "gbnpairs" => gbn_pairs(env("STEP", 0.1)),
         Ok(t) if t == "gbncurve" => {
             Objective::Pcf { target: gbn_curve(), cutoff: env("CUTOFF", 4.0), step: env("STEP", 0.1) }
         }
@@ -83,11 +90,7 @@ fn measure_bake() {
     let refine: usize = env("REFINE", 0);
     if refine > 0 {
         let t = std::time::Instant::now();
-        let pcf = Objective::Pcf {
-            target: gbn_curve(),
-            cutoff: env("CUTOFF", 4.0),
-            step: env("REFINE_STEP", 0.05),
-        };
+        let pcf = gbn_pairs(env("REFINE_STEP", 0.05));
         let p = BakeParams { iterations: refine, ..params };
         table = bake_columns(lib, design, &pcf, &p, &columns, table, &cancel, |_| {}).unwrap();
         eprintln!(

@@ -164,12 +164,21 @@ struct Nodes {
 
 impl Nodes {
     fn new(cutoff: f64, target: &Target) -> Result<Self, TargetError> {
+        Self::with_g(cutoff, |s| checked_target_pair_correlation(target, s))
+    }
+
+    /// The nodes for a target pair correlation given as a function of distances (mean
+    /// spacings) to values.
+    fn with_g(
+        cutoff: f64,
+        g_of: impl FnOnce(&[f64]) -> Result<Vec<f64>, TargetError>,
+    ) -> Result<Self, TargetError> {
         let b_max = (cutoff / BIN_WIDTH).round().max(4.0) as usize;
         let width = cutoff / b_max as f64;
         // Midpoints of NODE_QUADRATURE sub-intervals of every node interval.
         let h = width / NODE_QUADRATURE as f64;
         let s: Vec<f64> = (0..b_max * NODE_QUADRATURE).map(|q| (q as f64 + 0.5) * h).collect();
-        let g = checked_target_pair_correlation(target, &s)?;
+        let g = g_of(&s)?;
         let mut area = vec![0.0; b_max + 1];
         let mut weighted = vec![0.0; b_max + 1];
         for (&s, &g) in s.iter().zip(&g) {
@@ -276,15 +285,45 @@ impl PairForces {
     /// The forces towards `target` with pairs cut off at `cutoff` mean spacings (as
     /// [`PcfParams::cutoff`], ≥ 4·[`BIN_WIDTH`]). Errors: an unrealizable target or a bad cutoff.
     pub fn new(target: &Target, cutoff: f64) -> Result<Self, PcfMatchError> {
-        if !(cutoff.is_finite() && (4.0 * BIN_WIDTH..=64.0).contains(&cutoff)) {
-            return Err(OptimizeError::InvalidParameter {
-                name: "cutoff",
-                value: cutoff,
-                expected: "in [0.2, 64] mean spacings",
-            }
-            .into());
-        }
+        check_window_cutoff(cutoff)?;
         Ok(PairForces { nodes: Nodes::new(cutoff, target)? })
+    }
+
+    /// The forces towards a measured pair correlation (`g` at distances `s` in mean spacings,
+    /// increasing; linearly interpolated, 1 past the last), e.g. that of another optimizer's
+    /// output: matching it reproduces that optimizer's short-range order without its
+    /// long-range tendencies. Errors: a bad cutoff, or `s`/`g` empty, unequal, unsorted or
+    /// not finite.
+    pub fn from_pair_correlation(s: &[f64], g: &[f64], cutoff: f64) -> Result<Self, PcfMatchError> {
+        let invalid = |value| OptimizeError::InvalidParameter {
+            name: "pair correlation",
+            value,
+            expected: "finite, increasing distances",
+        };
+        if s.is_empty() || s.len() != g.len() {
+            return Err(invalid(s.len() as f64).into());
+        }
+        if s.iter().chain(g).any(|v| !v.is_finite()) || s.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(invalid(f64::NAN).into());
+        }
+        check_window_cutoff(cutoff)?;
+        let nodes = Nodes::with_g(cutoff, |at| {
+            Ok(at
+                .iter()
+                .map(|&x| {
+                    let j = s.partition_point(|&v| v < x);
+                    if j == 0 {
+                        g[0]
+                    } else if j >= s.len() {
+                        1.0
+                    } else {
+                        let t = (x - s[j - 1]) / (s[j] - s[j - 1]);
+                        g[j - 1] * (1.0 - t) + g[j] * t
+                    }
+                })
+                .collect())
+        })?;
+        Ok(PairForces { nodes })
     }
 
     /// The pair cutoff in mean spacings (rounded to whole nodes).
@@ -313,6 +352,19 @@ impl PairForces {
             .map(|i| self.nodes.force(grid, i, &excess, inv, seed))
             .collect_into_vec(out);
         energy[0]
+    }
+}
+
+/// A window's pair cutoff must be finite and in [4·[`BIN_WIDTH`], 64] mean spacings.
+fn check_window_cutoff(cutoff: f64) -> Result<(), OptimizeError> {
+    if cutoff.is_finite() && (4.0 * BIN_WIDTH..=64.0).contains(&cutoff) {
+        Ok(())
+    } else {
+        Err(OptimizeError::InvalidParameter {
+            name: "cutoff",
+            value: cutoff,
+            expected: "in [0.2, 64] mean spacings",
+        })
     }
 }
 
@@ -481,6 +533,19 @@ mod tests {
         let (first, last) = (report.energy[0], *report.energy.last().unwrap());
         assert_eq!(report.energy.len(), 61);
         assert!(last < 0.2 * first, "energy {first} → {last}");
+    }
+
+    #[test]
+    fn measured_pair_correlations_must_be_finite_and_increasing() {
+        let s = [0.5, 1.0, 1.5];
+        let g = [0.0, 1.2, 1.0];
+        assert!(PairForces::from_pair_correlation(&s, &g, 4.0).is_ok());
+        assert!(PairForces::from_pair_correlation(&[], &[], 4.0).is_err());
+        assert!(PairForces::from_pair_correlation(&s, &g[..2], 4.0).is_err());
+        assert!(PairForces::from_pair_correlation(&[0.5, 0.5, 1.0], &g, 4.0).is_err());
+        assert!(PairForces::from_pair_correlation(&s, &[0.0, f64::NAN, 1.0], 4.0).is_err());
+        assert!(PairForces::from_pair_correlation(&s, &g, 0.0).is_err());
+        assert!(PairForces::from_pair_correlation(&s, &g, f64::INFINITY).is_err());
     }
 
     #[test]
