@@ -4,6 +4,22 @@
 //! A row holds the offsets of the parent's children in every rank-range column. The finer
 //! the key, the better the offsets can fit a child's actual neighbourhood, and the larger the
 //! table (rows × λ(λ−1)/2 offsets).
+//!
+//! # Measurements (default tiling; `study_tests.rs`, N ≈ 4096, 4 realizations, GBN bakes)
+//!
+//! ```text
+//!                          P_low / radial peak per rank range r          size    bake time
+//!                          r=1          r=18         r=36                          (2 cores)
+//! centroids (none)         0.035/1.31   0.201/1.24   0.053/1.27          –       –
+//! shape, 4k parents, 60 it 0.039/1.38   0.0096/2.23  0.0070/2.26         0.54 MB 79 s
+//! position, 40k, 60 it     0.012/2.06   0.0072/2.42  0.0055/2.76         20 MB   ≈ 15 min
+//! position, 40k, 200 it    0.012/2.69   0.0065/3.00  0.0054/3.74         20 MB   ≈ 54 min
+//! GBN optimizer itself     0.0002/3.81 (every N)
+//! ```
+//!
+//! The position key is the better one at every column (the shape key cannot improve column
+//! 1 at all: one point per parent keyed by its shape alone stays where the centroid was).
+//! Long descents crystallize column 9 (radial peak 20 at 200 iterations): an open problem.
 
 use crate::sampling::ParentKey;
 use crate::tiling::RuleLibrary;

@@ -1,4 +1,14 @@
-//! Measurements behind the key-design study (ignored: minutes in release).
+//! Measurements behind the key-design study (ignored: minutes to an hour in release).
+//!
+//! `cargo test --release -p trihex --lib measure_bake -- --ignored --nocapture` bakes the
+//! chosen columns and prints, per column, P_low, the radial peak and the largest deviation
+//! from the GBN optimizer's own radial curve (f/√N ≤ 2.5) of N ≈ 4096 windows through the
+//! table, next to the centroid table. Environment: `DESIGN` (shape | position), `PARENTS`,
+//! `SHAPE_PARENTS` (the shape stage of a position bake), `ITERS`, `COLUMNS` (e.g. `9,36`;
+//! default 1,9,18,27,36), `ALL=1` (bake every column), `TARGET` (a bake target, `gbnpairs`:
+//! PCF matching to the GBN optimizer's measured g, `gbncurve`: to its radial curve), `SIGMA`,
+//! `STEP`, `RATIO`, `CUTOFF`, `MIN_COUNT`, `REFINE` (iterations of `gbnpairs` after the bake),
+//! `REFINE_STEP`, `REPS` (realizations), `CURVES=1` (print the radial curves).
 
 use std::sync::atomic::AtomicBool;
 
