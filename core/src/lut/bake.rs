@@ -19,12 +19,13 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::key::KeyDesign;
-use super::table::{LutMeta, MAX_STEPS, OffsetLut, TableError, entries_per_row, entry, quantum};
+use super::table::{
+    LutMeta, MAX_STEPS, OffsetLut, TableError, column1_starts, entries_per_row, entry, quantum,
+};
 use super::window::Window;
 use crate::DVec2;
 use crate::optimize::gbn::KERNEL_CUTOFF_SIGMAS;
-use crate::optimize::{PairForces, PcfMatchError, Target, TorusGrid, gbn_forces};
-use crate::sampling::{CentroidOffsets, OffsetTable};
+use crate::optimize::{GbnParams, PairForces, PcfMatchError, Target, TorusGrid, gbn_forces};
 use crate::tiling::RuleLibrary;
 use crate::tiling::traverse::TraverseError;
 
@@ -225,8 +226,13 @@ const COARSE_MIN_PARENTS: usize = 4_000;
 /// Point-iterations of a bake of every column with `params` (the progress total), from the
 /// expected window size.
 fn work(library: &RuleLibrary, params: &BakeParams) -> u64 {
-    let lambda = library.subdivision().lambda() as u64;
-    (params.parents as u64) * (params.iterations as u64) * (lambda * (lambda - 1) / 2)
+    let lambda = library.subdivision().lambda() as usize;
+    work_of(&(1..lambda).collect::<Vec<_>>(), params)
+}
+
+/// Point-iterations of a bake of `columns` (r points per parent in column r).
+fn work_of(columns: &[usize], params: &BakeParams) -> u64 {
+    columns.iter().map(|&r| (r * params.parents * params.iterations) as u64).sum()
 }
 
 /// [`bake`] of the given `columns` only (each in 1 … λ − 1), starting from `table` (offsets
@@ -258,7 +264,7 @@ pub fn bake_columns(
         return Err(BakeError::EmptyWindow { parents: window.len() });
     }
     // The expected count (as [`work`]), so that progress totals are known before windows exist.
-    let total: u64 = columns.iter().map(|&r| (r * params.parents * params.iterations) as u64).sum();
+    let total = work_of(columns, params);
     let mut done = 0;
     let starts = initial_offsets(library, design);
     let forces = Forces::new(objective)?;
@@ -294,11 +300,10 @@ pub fn refine_offsets(library: &RuleLibrary, design: KeyDesign, coarse: &[DVec2]
 /// The starting table: column 1 at the parent's centroid, every other child at its centroid.
 pub fn initial_offsets(library: &RuleLibrary, design: KeyDesign) -> Vec<DVec2> {
     let lambda = library.subdivision().lambda() as usize;
-    let centroid = CentroidOffsets::new(library);
     let per_row = entries_per_row(lambda);
     let mut table = vec![DVec2::ZERO; design.rows(library.rules().len(), lambda) * per_row];
-    for (row, parent) in design.parents(library).into_iter().enumerate() {
-        table[row * per_row + entry(1, 0)] = centroid.offset(parent, 1, 0);
+    for (row, start) in column1_starts(library, design).into_iter().enumerate() {
+        table[row * per_row + entry(1, 0)] = start;
     }
     table
 }
@@ -382,12 +387,8 @@ impl Forces {
     /// the RMS force over the counted points.
     fn step(&self, t: usize, iterations: usize, spacing: f64, rms: f64) -> f64 {
         match *self {
-            Forces::Gbn { step, final_step_ratio, .. } => {
-                if iterations <= 1 {
-                    step
-                } else {
-                    step * final_step_ratio.powf(t as f64 / (iterations - 1) as f64)
-                }
+            Forces::Gbn { sigma_factor, step, final_step_ratio } => {
+                GbnParams { iterations, sigma_factor, step, final_step_ratio }.step_at(t)
             }
             Forces::Pcf { step, .. } => {
                 if rms > 0.0 && rms.is_finite() {

@@ -4,6 +4,7 @@
 use super::super::tiling::traverse::{Rect, tiles_per_unit_square};
 use crate::DVec2;
 use crate::density::Procedural;
+use crate::optimize::target::interpolate;
 use crate::optimize::{GbnParams, gbn_points};
 use crate::sampling::{Amount, OffsetTable, Request, SampleError, Sampler, Threshold};
 use crate::seed::splitmix64;
@@ -102,16 +103,7 @@ pub fn max_radial_deviation(a: &RadialSpectrum, b: &RadialSpectrum, f_max: f64) 
         if f > f_max {
             break;
         }
-        let j = b.f_over_sqrt_n.partition_point(|&g| g < f);
-        let pb = if j == 0 {
-            b.power[0]
-        } else if j >= b.len() {
-            b.power[b.len() - 1]
-        } else {
-            let (f0, f1) = (b.f_over_sqrt_n[j - 1], b.f_over_sqrt_n[j]);
-            let t = (f - f0) / (f1 - f0);
-            b.power[j - 1] * (1.0 - t) + b.power[j] * t
-        };
+        let pb = interpolate(&b.f_over_sqrt_n, &b.power, f, b.power[b.len() - 1]);
         worst = worst.max((pa - pb).abs());
     }
     worst

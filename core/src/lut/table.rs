@@ -109,8 +109,7 @@ impl OffsetLut {
             return Err(TableError::Length { got: data.len(), expected: rows * per_row });
         }
         let quantum = (0..lambda).map(|c| if c == 0 { 0.0 } else { quantum(library, c) }).collect();
-        let centroid = CentroidOffsets::new(library);
-        let anchor = design.parents(library).into_iter().map(|p| centroid.offset(p, 1, 0)).collect();
+        let anchor = column1_starts(library, design);
         let mut lut = OffsetLut {
             design,
             lambda,
@@ -149,9 +148,7 @@ impl OffsetLut {
         if offsets.len() != rows * per_row {
             return Err(TableError::Length { got: offsets.len(), expected: rows * per_row });
         }
-        let centroid = CentroidOffsets::new(library);
-        let starts: Vec<DVec2> =
-            design.parents(library).into_iter().map(|p| centroid.offset(p, 1, 0)).collect();
+        let starts = column1_starts(library, design);
         let mut data = vec![[0i8; 2]; offsets.len()];
         for (row, &anchor) in starts.iter().enumerate() {
             for column in 1..lambda {
@@ -236,6 +233,14 @@ impl OffsetTable for OffsetLut {
     fn name(&self) -> &str {
         &self.name
     }
+}
+
+/// Per row of `design`: where column 1's only entry starts (the parent's centroid relative
+/// to its rank-0 child's, the [`CentroidOffsets`] anchor), child-level lattice units. Every
+/// other entry starts at zero (the child's centroid).
+pub fn column1_starts(library: &RuleLibrary, design: KeyDesign) -> Vec<DVec2> {
+    let centroid = CentroidOffsets::new(library);
+    design.parents(library).into_iter().map(|p| centroid.offset(p, 1, 0)).collect()
 }
 
 /// Steps to fixed point, or None if not finite or beyond ±[`MAX_STEPS`].

@@ -36,7 +36,7 @@ use rayon::prelude::*;
 
 use super::error::{OptimizeError, check_finite};
 use super::hankel::checked_target_pair_correlation;
-use super::target::{Target, TargetError};
+use super::target::{Target, TargetError, interpolate};
 use super::torus_grid::{TorusGrid, wrap_point};
 use crate::DVec2;
 
@@ -307,22 +307,7 @@ impl PairForces {
             return Err(invalid(f64::NAN).into());
         }
         check_window_cutoff(cutoff)?;
-        let nodes = Nodes::with_g(cutoff, |at| {
-            Ok(at
-                .iter()
-                .map(|&x| {
-                    let j = s.partition_point(|&v| v < x);
-                    if j == 0 {
-                        g[0]
-                    } else if j >= s.len() {
-                        1.0
-                    } else {
-                        let t = (x - s[j - 1]) / (s[j] - s[j - 1]);
-                        g[j - 1] * (1.0 - t) + g[j] * t
-                    }
-                })
-                .collect())
-        })?;
+        let nodes = Nodes::with_g(cutoff, |at| Ok(at.iter().map(|&x| interpolate(s, g, x, 1.0)).collect()))?;
         Ok(PairForces { nodes })
     }
 

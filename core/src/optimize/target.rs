@@ -273,19 +273,24 @@ impl std::fmt::Display for Target {
 
 /// Linear interpolation of a curve (held below its first row, 1 past its last).
 fn curve_power(c: &RadialCurve, nu: f64) -> f64 {
-    let f = &c.f_over_sqrt_n;
-    let last = f.len() - 1;
-    if nu <= f[0] {
-        return c.power[0];
+    interpolate(&c.f_over_sqrt_n, &c.power, nu, 1.0)
+}
+
+/// The piecewise-linear function through (`xs[i]`, `ys[i]`) at `x`: `ys[0]` at and below
+/// `xs[0]`, `beyond` past the last node. `xs` must be non-empty and increasing, `ys` as long.
+pub(crate) fn interpolate(xs: &[f64], ys: &[f64], x: f64, beyond: f64) -> f64 {
+    let last = xs.len() - 1;
+    if x <= xs[0] {
+        return ys[0];
     }
-    if nu > f[last] {
-        return 1.0;
+    if x > xs[last] {
+        return beyond;
     }
-    // First row with f > nu (exists, since nu ≤ f[last] and nu > f[0]).
-    let j = f.partition_point(|&x| x <= nu).min(last);
+    // First node with xs > x (exists, since x ≤ xs[last] and x > xs[0]).
+    let j = xs.partition_point(|&v| v <= x).min(last);
     let i = j - 1;
-    let t = (nu - f[i]) / (f[j] - f[i]);
-    c.power[i] + t * (c.power[j] - c.power[i])
+    let t = (x - xs[i]) / (xs[j] - xs[i]);
+    ys[i] + t * (ys[j] - ys[i])
 }
 
 fn number(field: &'static str, s: &str) -> Result<f64, TargetError> {
