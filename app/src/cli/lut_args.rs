@@ -1,24 +1,36 @@
 //! `--lut VALUE`, shared by `sample` and `stipple`: which offset table moves each sample from
 //! its tile's centroid (ALGORITHM.md §5).
 //!
-//! VALUE is `none` (no table: every sample at its tile's centroid, the
+//! VALUE is the name of a shipped table (`blue`, the default, or `step`: see
+//! [`trihex::lut::shipped`]), `none` (no table: every sample at its tile's centroid, the
 //! [`CentroidOffsets`] anchor) or the path of a table file (`.thl`, written by `trihex bake`).
-//! A file is read and validated against the rule library of the run's tiling flags: a table
-//! baked for another tiling, or a damaged or truncated file, is refused with the file's name
-//! and the problem. The names `blue` and `step` are reserved for shipped tables.
+//! A table is validated against the rule library of the run's tiling flags: a table baked for
+//! another tiling, or a damaged or truncated file, is refused with its name and the problem.
+//! A name wins over a file of the same name: write `./blue` for the file.
 
 use std::path::Path;
 
 use anyhow::{Result, bail};
-use trihex::lut::read_lut;
+use trihex::lut::{read_lut, shipped};
 use trihex::sampling::{CentroidOffsets, OffsetTable};
 use trihex::tiling::RuleLibrary;
 
 /// The `--lut` value that selects no table.
 pub const NONE: &str = "none";
 
-/// The names reserved for tables that will ship with trihex (not files).
-const SHIPPED_NAMES: [&str; 2] = ["blue", "step"];
+/// The default `--lut` where it ships: the blue-noise table (not in this version, so the
+/// default falls back to `none`).
+pub const DEFAULT: &str = "blue";
+
+/// The table a run uses: `value` if one was given, else the default: [`DEFAULT`] on the
+/// default tiling (the shipped tables are baked for it), `none` on any other.
+pub fn chosen(value: Option<&str>, library: &RuleLibrary) -> String {
+    match value {
+        Some(v) => v.to_string(),
+        None if shipped::load(DEFAULT, library).is_ok() => DEFAULT.to_string(),
+        None => NONE.to_string(),
+    }
+}
 
 /// True if `value` selects no table (`none`, any case, surrounding spaces ignored).
 pub fn is_none(value: &str) -> bool {
@@ -32,18 +44,21 @@ pub fn resolve(value: &str, library: &RuleLibrary) -> Result<Box<dyn OffsetTable
     if is_none(value) {
         return Ok(Box::new(CentroidOffsets::new(library)));
     }
+    if shipped::about(value).is_some() {
+        return match shipped::load(value, library) {
+            Ok(table) => Ok(Box::new(table)),
+            Err(e) => bail!("--lut {value}: {e}"),
+        };
+    }
     let path = Path::new(value);
     if !path.is_file() {
-        let reserved = SHIPPED_NAMES.contains(&value.trim().to_ascii_lowercase().as_str());
-        if reserved {
-            bail!(
-                "--lut {value}: the shipped table `{value}` is not available in this build; give `none` or a table file from `trihex bake`"
-            );
-        }
         if path.is_dir() {
             bail!("--lut {value}: is a folder, not a table file");
         }
-        bail!("--lut {value}: no such table file (give `none` or a .thl file from `trihex bake`)");
+        bail!(
+            "--lut {value}: no such table file (give {}, `none` or a .thl file from `trihex bake`)",
+            shipped::names().join(", ")
+        );
     }
     match read_lut(path, library) {
         Ok(lut) => Ok(Box::new(lut)),
@@ -55,7 +70,13 @@ pub fn resolve(value: &str, library: &RuleLibrary) -> Result<Box<dyn OffsetTable
 
 /// One line describing the table `value` selects (for reports and file metadata).
 pub fn describe(value: &str) -> String {
-    if is_none(value) { "none (tile centroids, no offset LUT)".to_string() } else { format!("file {value}") }
+    if is_none(value) {
+        "none (tile centroids, no offset LUT)".to_string()
+    } else if let Some(about) = shipped::about(value) {
+        format!("shipped `{}`: {about}", value.trim().to_ascii_lowercase())
+    } else {
+        format!("file {value}")
+    }
 }
 
 #[cfg(test)]
@@ -69,8 +90,15 @@ mod tests {
                 .expect("λ = 7 library");
         assert!(resolve("none", lib).is_ok());
         assert!(resolve(" NONE ", lib).is_ok());
-        let e = resolve("blue", lib).err().expect("not shipped yet").to_string();
-        assert!(e.contains("blue") && e.contains("not available"), "{e}");
+        // The shipped tables are for the default tiling only.
+        let e = resolve("blue", lib).err().expect("λ = 7 is not the default tiling").to_string();
+        assert!(e.contains("blue") && e.contains("default tiling"), "{e}");
+        let default = trihex::tiling::library(trihex::tiling::LibraryKey::default()).expect("default");
+        assert_eq!(
+            resolve(" Blue ", default).expect("shipped").name(),
+            resolve("blue", default).unwrap().name()
+        );
+        assert!(resolve("step", default).is_ok());
         let e = resolve("no/such/table.thl", lib).err().expect("missing file").to_string();
         assert!(e.contains("no/such/table.thl") && e.contains("no such table file"), "{e}");
     }

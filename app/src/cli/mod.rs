@@ -6,20 +6,20 @@
 mod bake;
 mod baseline;
 mod bench;
-mod density_args;
+pub(crate) mod density_args;
 mod density_error;
 mod gen_rules;
 mod input;
-mod lut_args;
+pub(crate) mod lut_args;
 mod optimize;
-mod output;
+pub(crate) mod output;
 mod outputs;
 mod sample;
 mod spectrum;
 mod stats;
-mod stipple;
+pub(crate) mod stipple;
 mod tiles;
-mod tiling_args;
+pub(crate) mod tiling_args;
 
 use clap::{Parser, Subcommand};
 
@@ -27,7 +27,7 @@ use clap::{Parser, Subcommand};
 #[derive(Parser, Debug)]
 #[command(name = "trihex", version, about, long_about = None)]
 pub struct Cli {
-    /// The subcommand; without one, trihex opens the app (for now: prints this help).
+    /// The subcommand; without one, trihex opens the desktop app.
     #[command(subcommand)]
     pub command: Option<Command>,
 }

@@ -46,9 +46,10 @@ pub struct Args {
     /// Offset table moving each sample from its tile's centroid: `none` (tile centroids) or a
     /// table file (.thl) from `trihex bake`, baked for the same --lambda/--polyhex/--regular.
     /// With a table, a uniform request (no density, no window) is sampled adaptively from a
-    /// constant density, since the level layout places centroids only.
-    #[arg(long, value_name = "none|FILE.thl", default_value = lut_args::NONE)]
-    lut: String,
+    /// constant density, since the level layout places centroids only. `step` ships with
+    /// trihex, for the default tiling; the default is `none`.
+    #[arg(long, value_name = "step|none|FILE.thl")]
+    lut: Option<String>,
     /// About this many points: in the window (or the density's domain), within 1% for
     /// N ≥ 10⁴ when a density is given. Without a density and window: every tile of the first
     /// level L that has at least N tiles in the square, inside a centred zoom sized for N.
@@ -94,11 +95,16 @@ pub fn run(args: &Args) -> Result<()> {
     check_point_count("--count", args.count)?;
     let lib = args.tiling.library()?;
     let window = args.window.as_deref().map(parse_window).transpose()?;
-    let centroids_only = lut_args::is_none(&args.lut);
+    // --rank-prefix is a layout of tile centroids: without --lut it takes no table.
+    let lut = match (&args.lut, args.rank_prefix) {
+        (None, true) => lut_args::NONE.to_string(),
+        (value, _) => lut_args::chosen(value.as_deref(), lib),
+    };
+    let centroids_only = lut_args::is_none(&lut);
     if args.rank_prefix && !centroids_only {
         bail!("--rank-prefix lays out tile centroids; it takes no offset table (give --lut none)");
     }
-    let offsets = lut_args::resolve(&args.lut, lib)?;
+    let offsets = lut_args::resolve(&lut, lib)?;
     let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
     if centroids_only && args.density.is_none() && args.density_fn.is_none() && window.is_none() {
         let root = Root::from_seed(lib, args.seed);

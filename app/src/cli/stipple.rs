@@ -7,7 +7,7 @@
 //! written; if one of them fails, those already written are removed, so a failed run leaves
 //! no file behind.
 
-mod dot_size;
+pub(crate) mod dot_size;
 
 use std::path::{Path, PathBuf};
 
@@ -29,7 +29,7 @@ use super::tiling_args::TilingArgs;
 use crate::default_image::{DEFAULT_IMAGE, DEFAULT_IMAGE_NAME};
 
 /// Sides of the polygon each dot is drawn as in plotter mode.
-const PLOTTER_SIDES: u32 = 8;
+pub(crate) const PLOTTER_SIDES: u32 = 8;
 
 /// Smallest radius of a plotter dot's path (mm): at the SVG's 0.01 mm precision an 8-gon of
 /// this radius is still a closed shape, not a cluster of equal points.
@@ -66,8 +66,10 @@ pub struct Args {
     tiling: TilingArgs,
     /// Offset table moving each dot from its tile's centroid: `none` (tile centroids) or a
     /// table file (.thl) from `trihex bake`, baked for the same --lambda/--polyhex/--regular.
-    #[arg(long, value_name = "none|FILE.thl", default_value = lut_args::NONE)]
-    lut: String,
+    /// `step` ships with trihex, for the default tiling (`blue`, Gaussian blue noise, will
+    /// ship too and become the default there); the default is `none`.
+    #[arg(long, value_name = "step|none|FILE.thl")]
+    lut: Option<String>,
     /// Page size: A0–A6, Letter, Legal (turned to the image's orientation, see
     /// --orientation) or WIDTHxHEIGHTmm (e.g. 300x200mm, as given).
     #[arg(long, value_name = "SIZE", default_value = "A4")]
@@ -142,7 +144,7 @@ pub enum Orientation {
 }
 
 /// `page` (parsed from `text`) turned as `orientation` asks; sizes given in mm stay as given.
-fn orient(page: Page, text: &str, orientation: Orientation, domain: Domain) -> Page {
+pub(crate) fn orient(page: Page, text: &str, orientation: Orientation, domain: Domain) -> Page {
     if text.trim().to_ascii_lowercase().ends_with("mm") {
         return page;
     }
@@ -154,6 +156,22 @@ fn orient(page: Page, text: &str, orientation: Orientation, domain: Domain) -> P
     let (short, long) = (page.width_mm.min(page.height_mm), page.width_mm.max(page.height_mm));
     let (width_mm, height_mm) = if landscape { (long, short) } else { (short, long) };
     Page { width_mm, height_mm, ..page }
+}
+
+/// The radii the SVG draws and the radii of the ink on paper (mm), from the wanted radii:
+/// equal without a pen; with a plotter pen of width `pen_mm`, the pen's centre runs on
+/// R − pen/2 (at least [`MIN_PATH_MM`]) and the inked dot is that plus pen/2.
+pub(crate) fn path_and_ink_radii(radii: Vec<f64>, pen_mm: Option<f64>) -> (Vec<f64>, Vec<f64>) {
+    match pen_mm {
+        Some(pen) => radii
+            .iter()
+            .map(|&r| {
+                let path = (r - 0.5 * pen).max(MIN_PATH_MM);
+                (path, path + 0.5 * pen)
+            })
+            .unzip(),
+        None => (radii.clone(), radii),
+    }
 }
 
 /// Runs `trihex stipple`.
@@ -176,7 +194,8 @@ pub fn run(args: &Args) -> Result<()> {
     files.extend(args.png.clone().map(|p| ("--png", p)));
     files.extend(args.csv.clone().map(|p| ("--csv", p)));
     let lib = args.tiling.library()?;
-    let offsets = lut_args::resolve(&args.lut, lib)?;
+    let lut = lut_args::chosen(args.lut.as_deref(), lib);
+    let offsets = lut_args::resolve(&lut, lib)?;
     let mut outputs = Outputs::check(files)?;
 
     // 2. The image and its sampling.
@@ -194,18 +213,7 @@ pub fn run(args: &Args) -> Result<()> {
     let fit = PageFit::new(domain, &page)?;
     let points: Vec<DVec2> = sampling.samples.iter().map(|s| s.position).collect();
     let radii = dot_size.radii(&sampling, &source.density, fit.mm_per_unit());
-    // Plotter dots: the pen's centre on R − pen/2, the inked dot that plus pen/2.
-    let (path_radii, ink_radii): (Vec<f64>, Vec<f64>) = if args.plotter {
-        radii
-            .iter()
-            .map(|&r| {
-                let path = (r - 0.5 * args.pen_mm).max(MIN_PATH_MM);
-                (path, path + 0.5 * args.pen_mm)
-            })
-            .unzip()
-    } else {
-        (radii.clone(), radii)
-    };
+    let (path_radii, ink_radii) = path_and_ink_radii(radii, args.plotter.then_some(args.pen_mm));
     let mut size_text = dot_size.describe(&sampling, fit.mm_per_unit());
     if args.plotter && !ink_radii.is_empty() {
         let (lo, hi) = ink_radii.iter().fold((f64::INFINITY, 0f64), |(lo, hi), &r| (lo.min(r), hi.max(r)));
@@ -214,7 +222,7 @@ pub fn run(args: &Args) -> Result<()> {
 
     // 3. The files.
     let style = if args.plotter { DotStyle::Plotter { sides: PLOTTER_SIDES } } else { DotStyle::Circle };
-    let metadata = metadata(args, &source, &mapping, &sampling, &request, &page, &size_text)?;
+    let metadata = metadata(args, &lut, &source, &mapping, &sampling, &request, &page, &size_text)?;
     let svg_options =
         SvgOptions { page, domain, style, colour: "black".to_string(), pen_mm: args.pen_mm, metadata };
     let report = outputs.write("-o", |p| Ok(write_svg(p, &points, &path_radii, &svg_options)?))?;
@@ -262,8 +270,10 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 /// The generator's parameters for the SVG's metadata comment (`key: value` lines).
+#[allow(clippy::too_many_arguments)]
 fn metadata(
     args: &Args,
+    lut: &str,
     source: &Source,
     mapping: &DensityMapping,
     sampling: &Sampling,
@@ -294,7 +304,7 @@ fn metadata(
                 if args.tiling.regular { "regular" } else { "shuffled borders" }
             ),
         ),
-        ("table", lut_args::describe(&args.lut)),
+        ("table", lut_args::describe(lut)),
         ("threshold", format!("{:?}", request.threshold)),
         ("dot radius", size_text.to_string()),
         (

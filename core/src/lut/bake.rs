@@ -19,6 +19,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::key::KeyDesign;
+use super::peaks::PeakGuard;
 use super::table::{
     LutMeta, MAX_STEPS, OffsetLut, TableError, column1_starts, entries_per_row, entry, quantum,
 };
@@ -108,6 +109,9 @@ pub struct BakeParams {
     /// Entries seen by fewer interior points than this keep their starting value (the
     /// coarser key's, see [`refine_offsets`]) rather than fit a few instances.
     pub min_count: u32,
+    /// Suppress spurious spectral peaks during the descent ([`super::peaks::PeakGuard`]),
+    /// detecting them every this many iterations; 0 turns the guard off.
+    pub peak_check_every: usize,
     /// Root seed of the window's tiling.
     pub seed: u64,
 }
@@ -115,7 +119,7 @@ pub struct BakeParams {
 impl BakeParams {
     /// The full bake: 40 000 parents, 200 iterations.
     pub fn full(seed: u64) -> BakeParams {
-        BakeParams { parents: 40_000, iterations: 200, margin: 4.5, min_count: 1, seed }
+        BakeParams { parents: 40_000, iterations: 200, margin: 4.5, min_count: 1, peak_check_every: 10, seed }
     }
 
     /// The quick bake: 4 000 parents, 60 iterations.
@@ -126,8 +130,8 @@ impl BakeParams {
     /// One line for the file's metadata.
     pub fn describe(&self) -> String {
         format!(
-            "parents={} iterations={} margin={} min_count={}",
-            self.parents, self.iterations, self.margin, self.min_count
+            "parents={} iterations={} margin={} min_count={} peak_check_every={}",
+            self.parents, self.iterations, self.margin, self.min_count, self.peak_check_every
         )
     }
 }
@@ -435,6 +439,9 @@ fn optimize_column(
     let mut grid = TorusGrid::new();
     let mut sum = vec![DVec2::ZERO; offsets.len()];
     let mut count = vec![0u32; offsets.len()];
+    let mut guard = PeakGuard::new();
+    let mut guard_moves = vec![DVec2::ZERO; offsets.len()];
+    let slot_of = |i: usize| window.row(i / column) * column + i % column;
     for t in 0..params.iterations {
         if cancel.load(Ordering::Relaxed) {
             return Err(BakeError::Cancelled);
@@ -445,6 +452,14 @@ fn optimize_column(
                 points[p * column + i] =
                     (window.child(p, i) + offsets[row * column + i] - lo) * scale + DVec2::splat(0.1);
             }
+        }
+        let check = params.peak_check_every > 0 && t % params.peak_check_every == 0;
+        if check {
+            guard.detect(&points, &mask);
+        }
+        guard_moves.fill(DVec2::ZERO);
+        if params.peak_check_every > 0 {
+            guard.suppress(&points, &mask, slot_of, &mut guard_moves, check);
         }
         forces_of.compute(&mut grid, &points, spacing, &mask, &mut forces);
         sum.fill(DVec2::ZERO);
@@ -462,11 +477,13 @@ fn optimize_column(
             }
         }
         let rms = (squares / counted.max(1) as f64).sqrt();
-        // Torus units → window units.
-        let s = forces_of.step(t, params.iterations, spacing, rms) / scale;
-        for (((o, &f), &c), &start) in offsets.iter_mut().zip(&sum).zip(&count).zip(starts) {
+        // Moves in torus units, turned into window units below.
+        let s = forces_of.step(t, params.iterations, spacing, rms);
+        for ((((o, &f), &c), &start), &g) in
+            offsets.iter_mut().zip(&sum).zip(&count).zip(starts).zip(&guard_moves)
+        {
             if c >= params.min_count.max(1) {
-                let moved = *o + f * (s / f64::from(c)) - start;
+                let moved = *o + (f * (s / f64::from(c)) + g) / scale - start;
                 *o = start + moved.clamp(DVec2::splat(-reach), DVec2::splat(reach));
             }
         }

@@ -19,7 +19,9 @@
 //!
 //! The position key is the better one at every column (the shape key cannot improve column
 //! 1 at all: one point per parent keyed by its shape alone stays where the centroid was).
-//! Long descents crystallize column 9 (radial peak 20 at 200 iterations): an open problem.
+//! Long descents without [`super::peaks::PeakGuard`] crystallize some columns (r = 9:
+//! radial peak 20.5 at 200 iterations, r = 3: 24); with it (the default) r = 9 at 200
+//! iterations has P_low 0.0084 and radial peak 2.73 at f/√N = 1.08.
 
 use crate::sampling::ParentKey;
 use crate::tiling::RuleLibrary;

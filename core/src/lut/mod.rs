@@ -6,11 +6,16 @@
 //! - [`file`]: the versioned, checksummed table file.
 //! - [`window`]: patches of the tiling the bake optimizes.
 //! - [`bake`]: the tied-parameter optimization that fills a table.
+//! - [`peaks`]: keeping a bake from crystallizing (spurious spectral peaks).
+//! - [`eval`]: measuring a table in uniform windows of the sampler.
+//! - [`shipped`]: the tables that ship with trihex (`blue`, `step`), decoded on first use.
 
 pub mod bake;
 pub mod eval;
 pub mod file;
 pub mod key;
+pub mod peaks;
+pub mod shipped;
 pub mod table;
 pub mod window;
 

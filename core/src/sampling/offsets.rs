@@ -71,6 +71,21 @@ impl CentroidOffsets {
     }
 }
 
+/// A shared reference is the table it refers to (e.g. a shipped table, decoded once).
+impl<T: OffsetTable + ?Sized> OffsetTable for &T {
+    fn offset(&self, parent: ParentKey, column: u32, rank: u32) -> DVec2 {
+        (**self).offset(parent, column, rank)
+    }
+
+    fn max_offset(&self) -> f64 {
+        (**self).max_offset()
+    }
+
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+}
+
 impl OffsetTable for CentroidOffsets {
     #[inline]
     fn offset(&self, parent: ParentKey, column: u32, rank: u32) -> DVec2 {

@@ -63,14 +63,36 @@ fn bad_sample_requests_are_refused() {
     let o = trihex(&["sample", "--lut", "bnot", "--count", "100", "-o", out.to_str().unwrap()]);
     assert_refused(&o, "unknown LUT");
     assert!(!out.exists(), "no output after a refusal");
-    // --lut is optional (default none): the same file as --lut none.
+    // --lut is optional (default blue on the default tiling): the same file as --lut blue, and
+    // not the one of --lut none (the control).
     let o = trihex(&["sample", "--count", "100", "-o", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let with = dir.path().join("with.csv");
-    assert!(
-        trihex(&["sample", "--lut", "none", "--count", "100", "-o", with.to_str().unwrap()]).status.success()
+    let with = |lut: &str| {
+        let file = dir.path().join(format!("with_{lut}.csv"));
+        let o = trihex(&["sample", "--lut", lut, "--count", "100", "-o", file.to_str().unwrap()]);
+        assert!(o.status.success(), "--lut {lut}: {}", stderr(&o));
+        std::fs::read(&file).unwrap()
+    };
+    let default = std::fs::read(&out).unwrap();
+    assert_eq!(default, with("none"), "blue is not shipped in this version: the default is none");
+    assert_ne!(default, with("step"));
+    // On another tiling the default is none (the shipped tables are for the default tiling).
+    let o = trihex(&["sample", "--count", "100", "--lambda", "19", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_refused(
+        &trihex(&[
+            "sample",
+            "--count",
+            "100",
+            "--lambda",
+            "19",
+            "--lut",
+            "step",
+            "-o",
+            out.to_str().unwrap(),
+        ]),
+        "step on λ = 19",
     );
-    assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&with).unwrap());
 }
 
 /// Adaptive sampling from an image and a procedural density: the count within 1% of N,
