@@ -91,14 +91,16 @@ mod tests {
         assert!(resolve("none", lib).is_ok());
         assert!(resolve(" NONE ", lib).is_ok());
         // The shipped tables are for the default tiling only.
-        let e = resolve("blue", lib).err().expect("λ = 7 is not the default tiling").to_string();
-        assert!(e.contains("blue") && e.contains("default tiling"), "{e}");
+        let e = resolve("step", lib).err().expect("λ = 7 is not the default tiling").to_string();
+        assert!(e.contains("step") && e.contains("default tiling"), "{e}");
         let default = trihex::tiling::library(trihex::tiling::LibraryKey::default()).expect("default");
         assert_eq!(
-            resolve(" Blue ", default).expect("shipped").name(),
-            resolve("blue", default).unwrap().name()
+            resolve(" Step ", default).expect("shipped").name(),
+            resolve("step", default).unwrap().name()
         );
-        assert!(resolve("step", default).is_ok());
+        // Without a blue table shipped, the default is none.
+        assert_eq!(chosen(None, default), NONE);
+        assert_eq!(chosen(Some("step"), default), "step");
         let e = resolve("no/such/table.thl", lib).err().expect("missing file").to_string();
         assert!(e.contains("no/such/table.thl") && e.contains("no such table file"), "{e}");
     }

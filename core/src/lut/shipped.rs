@@ -85,8 +85,11 @@ pub fn load(name: &str, library_in_use: &RuleLibrary) -> Result<&'static OffsetL
     let shipped = find(name).ok_or_else(|| ShippedError::Unknown { name: name.to_string() })?;
     let default =
         library(LibraryKey::default()).map_err(|_| ShippedError::OtherTiling { name: shipped.name })?;
-    if !std::ptr::eq(default, library_in_use) && library_checksum(default) != library_checksum(library_in_use)
-    {
+    let same = std::ptr::eq(default, library_in_use)
+        || (default.subdivision().lambda() == library_in_use.subdivision().lambda()
+            && default.rules().len() == library_in_use.rules().len()
+            && library_checksum(default) == library_checksum(library_in_use));
+    if !same {
         return Err(ShippedError::OtherTiling { name: shipped.name });
     }
     let table = shipped.table.get_or_init(|| decode(default, shipped.bytes).map_err(|e| e.to_string()));
