@@ -1,12 +1,12 @@
 //! `--lut VALUE`, shared by `sample` and `stipple`: which offset table moves each sample from
 //! its tile's centroid (ALGORITHM.md §5).
 //!
-//! VALUE is the name of a shipped table (`blue`, the default, or `step`: see
-//! [`trihex::lut::shipped`]), `none` (no table: every sample at its tile's centroid, the
+//! VALUE is the name of a shipped table (`step` in this version; `blue` will ship and become
+//! the default, see [`trihex::lut::shipped`]), `none` (no table: every sample at its tile's centroid, the
 //! [`CentroidOffsets`] anchor) or the path of a table file (`.thl`, written by `trihex bake`).
 //! A table is validated against the rule library of the run's tiling flags: a table baked for
 //! another tiling, or a damaged or truncated file, is refused with its name and the problem.
-//! A name wins over a file of the same name: write `./blue` for the file.
+//! A name wins over a file of the same name: write `./step` for the file.
 
 use std::path::Path;
 

@@ -5,8 +5,8 @@
 //! | `step` | `step.thl` | step spectrum, `step:0.4` | shape |
 //!
 //! The blue-noise table (`blue`, position key) is not shipped yet: its bake did not finish in
-//! time for this version. The table is baked for the default tiling (λ = 37, trihexes m = 3, shuffled borders) by
-//! `trihex bake`; `resources/lut/MANIFEST.md` records the commands, parameters, seeds, sizes
+//! time for this version. The table is baked for the default tiling (λ = 37, trihexes m = 3,
+//! shuffled borders) by `trihex bake`; `resources/lut/MANIFEST.md` records the commands, parameters, seeds, sizes
 //! and checksums. A table is decoded and validated (magic, version, CRC-32,
 //! the rule library's checksum) the first time it is asked for, then kept for the life of the
 //! process; a damaged table is refused with the reason, every time it is asked for.
@@ -74,7 +74,7 @@ pub fn about(name: &str) -> Option<&'static str> {
     find(name).map(|s| s.about)
 }
 
-/// The encoded file of the shipped table `name` (for `trihex` to compare a rebake with).
+/// The encoded file of the shipped table `name`, as embedded.
 pub fn bytes(name: &str) -> Option<&'static [u8]> {
     find(name).map(|s| s.bytes)
 }
