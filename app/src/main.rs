@@ -2,11 +2,14 @@
 
 mod cli;
 mod default_image;
+mod gui;
 mod plot;
+
+mod views;
 
 use std::process::ExitCode;
 
-use clap::{CommandFactory, Parser};
+use clap::Parser;
 
 fn main() -> ExitCode {
     let args = match cli::Cli::try_parse() {
@@ -26,9 +29,13 @@ fn main() -> ExitCode {
         }
     };
     let Some(command) = args.command else {
-        // The GUI arrives in a later version; until then a bare `trihex` prints help.
-        let _ = cli::Cli::command().print_help();
-        return ExitCode::SUCCESS;
+        return match gui::run() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("trihex: error: {}", cli::one_line(&e));
+                ExitCode::from(2)
+            }
+        };
     };
     match cli::run(command) {
         Ok(()) => ExitCode::SUCCESS,

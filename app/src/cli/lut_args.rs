@@ -32,6 +32,18 @@ pub fn chosen(value: Option<&str>, library: &RuleLibrary) -> String {
     }
 }
 
+/// The names a user can choose from: the shipped tables, then `none`.
+pub fn choices() -> Vec<&'static str> {
+    let mut names = shipped::names();
+    names.push(NONE);
+    names
+}
+
+/// The default table's name on the default tiling: [`DEFAULT`] if it ships, else `none`.
+pub fn default_name() -> &'static str {
+    if shipped::about(DEFAULT).is_some() { DEFAULT } else { NONE }
+}
+
 /// True if `value` selects no table (`none`, any case, surrounding spaces ignored).
 pub fn is_none(value: &str) -> bool {
     value.trim().eq_ignore_ascii_case(NONE)
@@ -63,6 +75,25 @@ pub fn resolve(value: &str, library: &RuleLibrary) -> Result<Box<dyn OffsetTable
     match read_lut(path, library) {
         Ok(lut) => Ok(Box::new(lut)),
         // The I/O variant already names the path.
+        Err(e @ trihex::lut::LutFileError::Io { .. }) => bail!("--lut: {e}"),
+        Err(e) => bail!("--lut {value}: {e}"),
+    }
+}
+
+/// The spectrum target (the `bake --target` text, from its metadata) of the table `value`
+/// selects for `library`; `None` for `none`. Errors as [`resolve`]'s.
+pub fn baked_target(value: &str, library: &RuleLibrary) -> Result<Option<String>> {
+    if is_none(value) {
+        return Ok(None);
+    }
+    if shipped::about(value).is_some() {
+        return match shipped::load(value, library) {
+            Ok(table) => Ok(Some(table.meta().target.clone())),
+            Err(e) => bail!("--lut {value}: {e}"),
+        };
+    }
+    match read_lut(Path::new(value), library) {
+        Ok(lut) => Ok(Some(lut.meta().target.clone())),
         Err(e @ trihex::lut::LutFileError::Io { .. }) => bail!("--lut: {e}"),
         Err(e) => bail!("--lut {value}: {e}"),
     }

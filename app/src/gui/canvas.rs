@@ -1,0 +1,409 @@
+//! The canvas: the stipples on screen, pan (drag) and zoom at the cursor (wheel or pinch),
+//! double-click to fit, a right-drag to choose the spectrum's region, and the underlay.
+//!
+//! Dots are textured quads (an anti-aliased disc or ring sprite) in one mesh. Their centres
+//! and radii are cached in f32 domain units and rebuilt only when the points or the dot sizes
+//! change (the cache key); a pan or zoom only moves the quads by the view's transform, with the
+//! dots outside the canvas culled. f64 domain units up to here; f32 only in the mesh.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use egui::epaint::{Mesh, Vertex};
+use egui::{Color32, ColorImage, Pos2, Rect, Sense, TextureHandle, TextureOptions, pos2, vec2};
+use trihex::DVec2;
+use trihex::points::Domain;
+
+/// Side of the dot sprites (pixels).
+const SPRITE_SIDE: usize = 64;
+
+/// Smallest radius a dot is drawn with (screen points), so that dots never vanish when zoomed
+/// far out.
+const MIN_DOT_PX: f32 = 0.6;
+
+/// Margin left around the image when fitting (screen points).
+const FIT_MARGIN_PX: f64 = 16.0;
+
+/// Zoom range, as a multiple of the fitted scale.
+const ZOOM_RANGE: (f64, f64) = (0.2, 4096.0);
+
+/// The view: which domain point is at the canvas centre and how large a domain unit is.
+///
+/// `screen = canvas_centre + (p − centre)·px_per_unit`, y flipped (domain y up, screen y down).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    /// Domain point at the canvas centre (domain units).
+    pub centre: DVec2,
+    /// Screen points per domain unit (> 0).
+    pub px_per_unit: f64,
+}
+
+impl View {
+    /// The view showing all of `domain` inside `rect`, centred.
+    pub fn fit(domain: Domain, rect: Rect) -> View {
+        let w = (f64::from(rect.width()) - 2.0 * FIT_MARGIN_PX).max(1.0);
+        let h = (f64::from(rect.height()) - 2.0 * FIT_MARGIN_PX).max(1.0);
+        let px_per_unit = (w / domain.width).min(h / domain.height);
+        View { centre: DVec2::new(domain.width, domain.height) * 0.5, px_per_unit }
+    }
+
+    /// A domain point on the screen.
+    pub fn screen_from_domain(&self, rect: Rect, p: DVec2) -> Pos2 {
+        let c = rect.center();
+        let d = (p - self.centre) * self.px_per_unit;
+        pos2(c.x + d.x as f32, c.y - d.y as f32)
+    }
+
+    /// A screen point in domain units.
+    pub fn domain_from_screen(&self, rect: Rect, s: Pos2) -> DVec2 {
+        let c = rect.center();
+        self.centre + DVec2::new(f64::from(s.x - c.x), f64::from(c.y - s.y)) / self.px_per_unit
+    }
+
+    /// The domain rectangle the canvas shows: (min, max) corners.
+    pub fn visible(&self, rect: Rect) -> (DVec2, DVec2) {
+        let a = self.domain_from_screen(rect, rect.left_bottom());
+        let b = self.domain_from_screen(rect, rect.right_top());
+        (a.min(b), a.max(b))
+    }
+
+    /// Zooms by `factor` keeping the domain point under `anchor` in place; the scale stays
+    /// within [`ZOOM_RANGE`] of `fitted`.
+    fn zoom_at(&mut self, rect: Rect, anchor: Pos2, factor: f64, fitted: f64) {
+        let before = self.domain_from_screen(rect, anchor);
+        let ppu = (self.px_per_unit * factor).clamp(fitted * ZOOM_RANGE.0, fitted * ZOOM_RANGE.1);
+        self.px_per_unit = ppu;
+        let after = self.domain_from_screen(rect, anchor);
+        self.centre += before - after;
+    }
+}
+
+/// One layer of dots: the cache and the screen mesh it fills.
+#[derive(Default)]
+struct DotLayer {
+    /// What the cache was built from: the points' allocation and the radii's generation.
+    key: Option<(usize, u64)>,
+    /// Centres (domain units, f32 for drawing).
+    centres: Vec<[f32; 2]>,
+    /// Radii (domain units).
+    radii: Vec<f32>,
+    /// The quads of the visible dots (screen points), refilled each frame.
+    mesh: Arc<Mesh>,
+}
+
+impl DotLayer {
+    /// Rebuilds the cache if the points or radii changed (`radii` has one entry per point, or
+    /// one for all).
+    fn update(&mut self, points: &Arc<Vec<DVec2>>, radii: &[f64], radii_generation: u64) {
+        let key = (Arc::as_ptr(points) as usize, radii_generation);
+        if self.key == Some(key) {
+            return;
+        }
+        self.key = Some(key);
+        self.centres = points.iter().map(|p| [p.x as f32, p.y as f32]).collect();
+        self.radii = match radii {
+            [r] => vec![*r as f32; points.len()],
+            rs => rs.iter().map(|&r| r as f32).collect(),
+        };
+        self.radii.resize(points.len(), radii.first().copied().unwrap_or(0.0) as f32);
+    }
+
+    /// Fills the screen mesh with the dots inside `clip` and returns it.
+    fn mesh(
+        &mut self,
+        view: &View,
+        rect: Rect,
+        clip: Rect,
+        texture: egui::TextureId,
+        colour: Color32,
+    ) -> Arc<Mesh> {
+        let mesh = Arc::make_mut(&mut self.mesh);
+        mesh.texture_id = texture;
+        mesh.vertices.clear();
+        mesh.indices.clear();
+        let c = rect.center();
+        let (cx, cy) = (view.centre.x as f32, view.centre.y as f32);
+        let s = view.px_per_unit as f32;
+        let uv = [pos2(0.0, 0.0), pos2(1.0, 0.0), pos2(1.0, 1.0), pos2(0.0, 1.0)];
+        for (p, &r) in self.centres.iter().zip(&self.radii) {
+            let x = c.x + (p[0] - cx) * s;
+            let y = c.y - (p[1] - cy) * s;
+            let h = (r * s).max(MIN_DOT_PX);
+            if x + h < clip.min.x || x - h > clip.max.x || y + h < clip.min.y || y - h > clip.max.y {
+                continue;
+            }
+            let base = mesh.vertices.len() as u32;
+            let corners = [pos2(x - h, y - h), pos2(x + h, y - h), pos2(x + h, y + h), pos2(x - h, y + h)];
+            for (pos, uv) in corners.into_iter().zip(uv) {
+                mesh.vertices.push(Vertex { pos, uv, color: colour });
+            }
+            mesh.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+        self.mesh.clone()
+    }
+}
+
+/// What the canvas draws this frame.
+pub struct CanvasInput<'a> {
+    /// The domain of the image.
+    pub domain: Domain,
+    /// The dots (domain units).
+    pub points: &'a Arc<Vec<DVec2>>,
+    /// Their radii (domain units): one per point, or one for all.
+    pub radii: &'a [f64],
+    /// Changes whenever `radii` changes.
+    pub radii_generation: u64,
+    /// Reference points to draw beside them (smaller, in red), if any.
+    pub reference: Option<&'a Arc<Vec<DVec2>>>,
+    /// Ink colour.
+    pub colour: Color32,
+    /// Filled discs or rings.
+    pub filled: bool,
+    /// The underlay picture, when shown.
+    pub underlay: Option<&'a Arc<ColorImage>>,
+}
+
+/// What happened on the canvas this frame.
+pub struct CanvasOutput {
+    /// The canvas rectangle.
+    pub rect: Rect,
+    /// The domain point under the cursor, if the cursor is on the canvas.
+    pub hover: Option<DVec2>,
+    /// The painter clipped to the canvas, for overlays.
+    pub painter: egui::Painter,
+}
+
+/// The canvas's state across frames.
+pub struct Canvas {
+    /// The view; None until the first frame (then fitted).
+    pub view: Option<View>,
+    /// The view follows the window's size while it is fitted.
+    fitted: bool,
+    /// Scale of the fitted view (screen points per domain unit), for the zoom range.
+    fitted_scale: f64,
+    /// When the view last changed (for resampling once it rests).
+    pub changed_at: Instant,
+    /// The spectrum region chosen by a right-drag (domain units, min and max corners).
+    pub region: Option<(DVec2, DVec2)>,
+    drag_start: Option<DVec2>,
+    dots: DotLayer,
+    reference: DotLayer,
+    disc: Option<TextureHandle>,
+    ring: Option<TextureHandle>,
+    underlay: Option<(usize, TextureHandle)>,
+    /// Time spent building the last frame's dot meshes (the part of a frame the dot count
+    /// drives).
+    pub mesh_time: Duration,
+    /// Dots drawn in the last frame (after culling).
+    pub drawn: usize,
+}
+
+impl Default for Canvas {
+    fn default() -> Self {
+        Canvas {
+            view: None,
+            fitted: true,
+            fitted_scale: 1.0,
+            changed_at: Instant::now(),
+            region: None,
+            drag_start: None,
+            dots: DotLayer::default(),
+            reference: DotLayer::default(),
+            disc: None,
+            ring: None,
+            underlay: None,
+            mesh_time: Duration::ZERO,
+            drawn: 0,
+        }
+    }
+}
+
+/// A white disc (`ring` false) or a ring of a quarter of the radius, with an anti-aliased edge
+/// one pixel wide, on transparent.
+fn sprite(ring: bool) -> ColorImage {
+    let n = SPRITE_SIDE;
+    let half = n as f32 / 2.0;
+    let mut pixels = Vec::with_capacity(n * n);
+    for row in 0..n {
+        for col in 0..n {
+            let d = vec2(col as f32 + 0.5 - half, row as f32 + 0.5 - half).length();
+            let outer = (half - d).clamp(0.0, 1.0);
+            let inner = if ring { (d - 0.72 * half).clamp(0.0, 1.0) } else { 1.0 };
+            let a = (outer * inner * 255.0) as u8;
+            pixels.push(Color32::from_white_alpha(a));
+        }
+    }
+    ColorImage::new([n, n], pixels)
+}
+
+impl Canvas {
+    /// Fits the view to the domain on the next frame.
+    pub fn fit(&mut self) {
+        self.view = None;
+        self.fitted = true;
+        self.changed_at = Instant::now();
+    }
+
+    /// Whether the view shows the whole image as fitted (no zoom in).
+    pub fn is_fitted(&self) -> bool {
+        self.fitted
+    }
+
+    /// How many times the fitted scale the view is zoomed in (1 when fitted).
+    pub fn zoom(&self) -> f64 {
+        self.view.map_or(1.0, |v| v.px_per_unit / self.fitted_scale)
+    }
+
+    /// Draws the canvas in the remaining space of `ui` and handles its input.
+    pub fn ui(&mut self, ui: &mut egui::Ui, input: &CanvasInput<'_>) -> CanvasOutput {
+        let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
+        let painter = ui.painter_at(rect);
+        painter.rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
+        let fitted = View::fit(input.domain, rect);
+        self.fitted_scale = fitted.px_per_unit;
+        if self.fitted || self.view.is_none() {
+            self.view = Some(fitted);
+        }
+        let mut view = self.view.unwrap_or(fitted);
+
+        // Input: pan, zoom at the cursor, fit, region.
+        let mut changed = false;
+        if response.double_clicked() {
+            view = fitted;
+            self.fitted = true;
+            changed = true;
+        }
+        if response.dragged_by(egui::PointerButton::Primary) {
+            let d = response.drag_delta();
+            if d != egui::Vec2::ZERO {
+                view.centre -= DVec2::new(f64::from(d.x), -f64::from(d.y)) / view.px_per_unit;
+                self.fitted = false;
+                changed = true;
+            }
+        }
+        if let Some(pointer) = response.hover_pos() {
+            let (scroll, pinch) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
+            let factor = f64::from(pinch) * (f64::from(scroll) / 200.0).exp();
+            if (factor - 1.0).abs() > 1e-6 {
+                view.zoom_at(rect, pointer, factor, fitted.px_per_unit);
+                self.fitted = false;
+                changed = true;
+            }
+        }
+        if response.drag_started_by(egui::PointerButton::Secondary) {
+            self.drag_start = response.interact_pointer_pos().map(|p| view.domain_from_screen(rect, p));
+        }
+        if let (Some(a), Some(p)) = (self.drag_start, response.interact_pointer_pos())
+            && response.dragged_by(egui::PointerButton::Secondary)
+        {
+            let b = view.domain_from_screen(rect, p);
+            self.region = Some((a.min(b), a.max(b)));
+        }
+        if response.drag_stopped() {
+            self.drag_start = None;
+        }
+        if changed {
+            self.changed_at = Instant::now();
+        }
+        self.view = Some(view);
+
+        // The page: the image's rectangle on white.
+        let corner_a = view.screen_from_domain(rect, DVec2::ZERO);
+        let corner_b = view.screen_from_domain(rect, DVec2::new(input.domain.width, input.domain.height));
+        let image_rect = Rect::from_two_pos(corner_a, corner_b);
+        painter.rect_filled(image_rect, 0.0, Color32::WHITE);
+        if let Some(image) = input.underlay {
+            let key = Arc::as_ptr(image) as usize;
+            if self.underlay.as_ref().is_none_or(|(k, _)| *k != key) {
+                let tex =
+                    ui.ctx().load_texture("trihex-underlay", image.as_ref().clone(), TextureOptions::LINEAR);
+                self.underlay = Some((key, tex));
+            }
+            if let Some((_, tex)) = &self.underlay {
+                let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
+                painter.image(tex.id(), image_rect, uv, Color32::from_white_alpha(110));
+            }
+        }
+
+        // The dots.
+        let ctx = ui.ctx().clone();
+        let disc = self
+            .disc
+            .get_or_insert_with(|| ctx.load_texture("trihex-disc", sprite(false), TextureOptions::LINEAR))
+            .id();
+        let ring = self
+            .ring
+            .get_or_insert_with(|| ctx.load_texture("trihex-ring", sprite(true), TextureOptions::LINEAR))
+            .id();
+        let start = Instant::now();
+        self.dots.update(input.points, input.radii, input.radii_generation);
+        let texture = if input.filled { disc } else { ring };
+        let mesh = self.dots.mesh(&view, rect, rect, texture, input.colour);
+        self.drawn = mesh.vertices.len() / 4;
+        painter.add(egui::Shape::Mesh(mesh));
+        if let Some(reference) = input.reference {
+            let r = input.radii.first().copied().unwrap_or(0.0) * 0.5;
+            self.reference.update(reference, &[r], input.radii_generation);
+            let mesh = self.reference.mesh(
+                &view,
+                rect,
+                rect,
+                disc,
+                Color32::from_rgba_unmultiplied(220, 40, 40, 200),
+            );
+            painter.add(egui::Shape::Mesh(mesh));
+        }
+        self.mesh_time = start.elapsed();
+
+        if let Some((a, b)) = self.region {
+            let r = Rect::from_two_pos(view.screen_from_domain(rect, a), view.screen_from_domain(rect, b));
+            let accent = ui.visuals().selection.stroke.color;
+            painter.rect_stroke(r, 0.0, egui::Stroke::new(1.5, accent), egui::StrokeKind::Middle);
+        }
+        let hover = response.hover_pos().map(|p| view.domain_from_screen(rect, p));
+        CanvasOutput { rect, hover, painter }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zoom_keeps_the_point_under_the_cursor() {
+        let rect = Rect::from_min_size(pos2(10.0, 20.0), vec2(800.0, 600.0));
+        let domain = Domain { width: 1.0, height: 0.75 };
+        let mut v = View::fit(domain, rect);
+        let fitted = v.px_per_unit;
+        let anchor = pos2(300.0, 150.0);
+        let before = v.domain_from_screen(rect, anchor);
+        v.zoom_at(rect, anchor, 3.0, fitted);
+        assert!((v.px_per_unit / fitted - 3.0).abs() < 1e-12);
+        assert!((v.domain_from_screen(rect, anchor) - before).length() < 1e-6);
+        // Round trip and the visible rectangle.
+        let p = DVec2::new(0.3, 0.6);
+        assert!((v.domain_from_screen(rect, v.screen_from_domain(rect, p)) - p).length() < 1e-5);
+        let (lo, hi) = v.visible(rect);
+        assert!(lo.x < before.x && before.x < hi.x && lo.y < before.y && before.y < hi.y);
+        // The zoom range holds.
+        v.zoom_at(rect, anchor, 1e9, fitted);
+        assert!((v.px_per_unit / fitted - ZOOM_RANGE.1).abs() < 1e-9);
+    }
+
+    #[test]
+    fn dot_cache_culls_and_follows_its_key() {
+        let rect = Rect::from_min_size(pos2(0.0, 0.0), vec2(100.0, 100.0));
+        let view = View { centre: DVec2::splat(0.5), px_per_unit: 100.0 };
+        let points = Arc::new(vec![DVec2::new(0.5, 0.5), DVec2::new(5.0, 5.0)]);
+        let mut layer = DotLayer::default();
+        layer.update(&points, &[0.01], 0);
+        let mesh = layer.mesh(&view, rect, rect, egui::TextureId::default(), Color32::BLACK);
+        assert_eq!(mesh.vertices.len(), 4, "the far dot is culled");
+        assert!((mesh.vertices[2].pos.x - 51.0).abs() < 1e-4);
+        // Same key: the cache is kept; a new generation rebuilds it.
+        layer.update(&points, &[0.02], 0);
+        assert_eq!(layer.radii[0], 0.01);
+        layer.update(&points, &[0.02], 1);
+        assert_eq!(layer.radii[0], 0.02);
+    }
+}

@@ -1,0 +1,246 @@
+//! kittest tests that drive the real app by its labels (no display needed).
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use egui::accesskit::Role;
+use egui::{Key, Modifiers};
+use egui_kittest::Harness;
+use egui_kittest::kittest::{NodeT, Queryable};
+
+use super::app::TrihexApp;
+use super::settings::{AmountSetting, ImageSource, Settings};
+
+/// Longest wait for the worker (debug builds sample slowly).
+const TIMEOUT: Duration = Duration::from_secs(180);
+
+/// The app in a harness. kittest's automatic accessibility check (every input widget has a
+/// name) runs when the first frames settle, which for this app depends on how fast the first
+/// sampling arrives; the tests call [`Harness::check_accessibility`] at fixed points instead.
+fn harness(settings: Settings) -> Harness<'static, TrihexApp> {
+    Harness::builder()
+        .with_size([1280.0, 820.0])
+        .with_accessibility_check(false)
+        .build_eframe(move |cc| TrihexApp::with_settings(&cc.egui_ctx, settings, false))
+}
+
+/// Small, fast settings: 3000 dots.
+fn quick() -> Settings {
+    Settings { amount: AmountSetting::Count(3000), ..Settings::default() }
+}
+
+/// Steps until `done` holds (sleeping between frames: the worker runs on its own thread).
+fn wait_until(h: &mut Harness<'_, TrihexApp>, what: &str, done: impl Fn(&TrihexApp) -> bool) {
+    let start = Instant::now();
+    while !done(h.state()) {
+        assert!(start.elapsed() < TIMEOUT, "timed out waiting for {what}; message: {:?}", h.state().message);
+        h.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    h.step();
+}
+
+/// Waits for the first stipples and for the worker to be idle.
+fn ready(h: &mut Harness<'_, TrihexApp>) {
+    wait_until(h, "the first stipples", |a| a.point_count() > 0 && !a.is_busy());
+}
+
+/// Replaces the text of the field labelled `label` by `text`.
+fn type_into(h: &mut Harness<'_, TrihexApp>, label: &str, text: &str) {
+    h.get_by_label(label).focus();
+    h.step();
+    h.key_combination_modifiers(Modifiers::COMMAND, &[Key::A]);
+    h.step();
+    h.get_by_label(label).type_text(text);
+    h.step();
+}
+
+/// A 64×48 grey ramp PNG at `path`.
+fn write_ramp(path: &Path) {
+    let img = image::GrayImage::from_fn(64, 48, |x, _| image::Luma([(x * 4) as u8]));
+    img.save(path).expect("test image written");
+}
+
+#[test]
+fn opens_on_the_default_image_with_stipples() {
+    let mut h = harness(quick());
+    ready(&mut h);
+    let n = h.state().point_count();
+    assert!((2900..3100).contains(&n), "{n} dots for 3000 asked");
+    assert_eq!(h.state().settings.source, ImageSource::Default);
+    assert!(h.query_by_label_contains(" dots").is_some(), "the status bar counts the dots");
+    h.check_accessibility();
+}
+
+#[test]
+fn loads_an_image_from_a_typed_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ramp.png");
+    write_ramp(&path);
+    let mut h = harness(quick());
+    ready(&mut h);
+    type_into(&mut h, "Image path", &path.display().to_string());
+    h.get_by_label("Load").click();
+    wait_until(&mut h, "the ramp's stipples", |a| a.shown_source() == Some(ImageSource::File(path.clone())));
+    assert!(h.query_by_label("64 × 48 px").is_some(), "the image's size is shown");
+    assert!(h.state().point_count() > 2500);
+}
+
+#[test]
+fn gamma_changes_the_stipples() {
+    let mut h = harness(quick());
+    ready(&mut h);
+    let (n0, g0) = (h.state().point_count(), h.state().points_generation());
+    h.get_by_role_and_label(Role::Slider, "Gamma").set_value_accesskit(4.0);
+    h.step();
+    assert_eq!(h.state().settings.mapping.gamma, 4.0, "the slider moved the mapping");
+    wait_until(&mut h, "the new stipples", |a| a.points_generation() > g0 && !a.is_busy());
+    let n1 = h.state().point_count();
+    assert_ne!(n0, n1, "a new sampling of the steeper mapping gives another count");
+    let label = format!("{} dots", super::status::grouped(n1));
+    assert!(h.query_by_label(&label).is_some(), "the status bar shows {label}");
+}
+
+#[test]
+fn tile_borders_toggle_draws_the_overlay() {
+    let mut h = harness(quick());
+    ready(&mut h);
+    assert!(!h.state().settings.overlays.tiles);
+    assert!(h.state().overlay_status().is_empty(), "no overlay built while hidden");
+    h.get_by_label("Tile borders").click();
+    h.step();
+    assert!(h.state().settings.overlays.tiles);
+    wait_until(&mut h, "the overlay's status", |a| !a.overlay_status().is_empty());
+    h.get_by_label("Tile borders").click();
+    h.step();
+    assert!(!h.state().settings.overlays.tiles);
+}
+
+#[test]
+fn spectrum_panel_shows_p_low() {
+    // A flat grey image: uniform density, where P_low measures the samples' blue-noise quality
+    // (on a photograph the image's own structure is low-frequency power).
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("flat.png");
+    image::GrayImage::from_pixel(120, 90, image::Luma([128])).save(&path).unwrap();
+    let mut h = harness(Settings { source: ImageSource::File(path), ..quick() });
+    ready(&mut h);
+    assert!(h.query_by_label_contains("P_low").is_none(), "no spectrum while the panel is closed");
+    h.get_by_label("Spectrum").click();
+    let start = Instant::now();
+    let label = loop {
+        h.step();
+        if let Some(node) = h.query_by_label_contains("P_low =") {
+            break format!("{:?} {:?}", node.accesskit_node().label(), node.accesskit_node().value());
+        }
+        assert!(start.elapsed() < TIMEOUT, "no P_low label");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let value: f64 = label
+        .split("P_low = ")
+        .nth(1)
+        .and_then(|v| v.split(|c: char| !(c.is_ascii_digit() || c == '.')).next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no number in {label}"));
+    h.check_accessibility();
+    // Blue-noise stipples: far below white noise's 1 (METRICS.md §3).
+    assert!(value.is_finite() && value > 0.0 && value < 0.3, "{label}");
+}
+
+#[test]
+fn exports_an_svg_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("out.svg");
+    let mut h = harness(quick());
+    ready(&mut h);
+    h.get_by_label("Export… Ctrl+E").click();
+    h.run_steps(3);
+    h.check_accessibility();
+    type_into(&mut h, "Export path", &path.display().to_string());
+    assert_eq!(h.state().settings.export.path, path.display().to_string());
+    h.get_by_label("Write file").click();
+    wait_until(&mut h, "the export", |a| a.message.as_ref().is_some_and(|m| m.text.starts_with("wrote")));
+    let svg = std::fs::read_to_string(&path).expect("the SVG exists");
+    assert!(
+        svg.contains("<svg") && svg.contains("1 stipples") && svg.contains("mm\""),
+        "{}",
+        &svg[..300.min(svg.len())]
+    );
+    let circles = svg.matches("<circle").count();
+    assert_eq!(circles, h.state().point_count(), "one circle per dot");
+    // No temporary file is left beside it.
+    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names.len(), 1, "{names:?}");
+}
+
+#[test]
+fn a_bad_image_shows_an_error_and_keeps_the_stipples() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("broken.png");
+    std::fs::write(&path, b"this is not a PNG").unwrap();
+    let mut h = harness(quick());
+    ready(&mut h);
+    let (n, g) = (h.state().point_count(), h.state().points_generation());
+    type_into(&mut h, "Image path", &path.display().to_string());
+    h.get_by_label("Load").click();
+    wait_until(&mut h, "the error", |a| a.message.as_ref().is_some_and(|m| m.error));
+    let text = h.state().message.clone().unwrap().text;
+    assert!(text.contains("broken.png"), "{text}");
+    assert!(h.query_by_label_contains("broken.png").is_some(), "the message is in the window");
+    assert_eq!((h.state().point_count(), h.state().points_generation()), (n, g), "the previous work stays");
+    assert_eq!(h.state().settings.source, ImageSource::Default);
+}
+
+#[test]
+fn a_missing_table_is_reported_and_the_stipples_stay() {
+    let mut h = harness(Settings { table: "no/such/table.thl".into(), ..quick() });
+    wait_until(&mut h, "the error", |a| a.message.as_ref().is_some_and(|m| m.error));
+    assert!(h.state().message.as_ref().unwrap().text.contains("no such table file"));
+    // Nothing was on screen: the app falls back to tile centroids and shows them.
+    wait_until(&mut h, "the centroid stipples", |a| a.point_count() > 0);
+    assert_eq!(h.state().settings.table, "none");
+    assert!(h.state().message.as_ref().is_some_and(|m| m.error), "the message stays until dismissed");
+}
+
+/// The interactive targets with 10⁵ dots (run in release: `cargo test --release -p trihex-app
+/// timing -- --ignored --nocapture`): slider → new stipples latency, and the CPU time of pan
+/// frames (layout, dot mesh, tessellation; no GPU).
+#[test]
+#[ignore = "timing; run in release"]
+fn timing_with_1e5_and_1e6_dots() {
+    for count in [100_000, 1_000_000] {
+        let mut h = harness(Settings {
+            amount: AmountSetting::Count(count),
+            table: "none".into(),
+            ..Settings::default()
+        });
+        ready(&mut h);
+        let mut latencies = Vec::new();
+        for gamma in [2.0, 2.2, 2.4, 2.6, 2.8] {
+            let g0 = h.state().points_generation();
+            let start = Instant::now();
+            h.get_by_role_and_label(Role::Slider, "Gamma").set_value_accesskit(gamma);
+            wait_until(&mut h, "resampling", |a| a.points_generation() > g0);
+            latencies.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+        let centre = egui::pos2(800.0, 400.0);
+        h.drag_at(centre);
+        let mut frames = Vec::new();
+        for i in 0..60 {
+            h.hover_at(centre + egui::vec2(i as f32 * 3.0, i as f32));
+            let start = Instant::now();
+            h.step();
+            frames.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+        frames.sort_by(f64::total_cmp);
+        latencies.sort_by(f64::total_cmp);
+        println!(
+            "{count} dots: slider → stipples median {:.1} ms (max {:.1}); pan frame median {:.2} ms, p95 {:.2} ms, mesh {:.2} ms",
+            latencies[2],
+            latencies[4],
+            frames[30],
+            frames[57],
+            h.state().mesh_time().as_secs_f64() * 1e3
+        );
+    }
+}
