@@ -729,6 +729,16 @@ impl TrihexApp {
         self.canvas.mesh_time
     }
 
+    /// Time of the last redraw of the dots' picture (layers above `canvas::RASTER_FROM` dots).
+    pub fn picture_time(&self) -> Duration {
+        self.canvas.picture_time
+    }
+
+    /// The domain point at the canvas centre, once the canvas was drawn.
+    pub fn view_centre(&self) -> Option<DVec2> {
+        self.canvas.view.map(|v| v.centre)
+    }
+
     /// Whether a job is queued or running.
     pub fn is_busy(&self) -> bool {
         self.sample_job.is_some() || self.export_job.is_some()

@@ -5,6 +5,13 @@
 //! and radii are cached in f32 domain units and rebuilt only when the points or the dot sizes
 //! change (the cache key); a pan or zoom only moves the quads by the view's transform, with the
 //! dots outside the canvas culled. f64 domain units up to here; f32 only in the mesh.
+//!
+//! Above [`RASTER_FROM`] dots a mesh of quads costs more per frame than a frame has (10⁶ dots:
+//! ≈ 60 ms to fill, and as long again to tessellate and upload). Such a layer is drawn as one
+//! picture instead: the dots rasterized (anti-aliased coverage) at the screen's pixel size
+//! over the visible area and a margin, uploaded once as a texture. A pan inside the margin
+//! only moves the picture; a zoom stretches it until the view rests ([`RASTER_REST`]), then it
+//! is redrawn at the new scale; leaving the margin redraws it at once.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -23,6 +30,18 @@ const MIN_DOT_PX: f32 = 0.6;
 
 /// Margin left around the image when fitting (screen points).
 const FIT_MARGIN_PX: f64 = 16.0;
+
+/// From this many dots a layer is drawn as a picture (module docs).
+pub const RASTER_FROM: usize = 150_000;
+
+/// How long the view rests before a stretched picture is redrawn at the new scale.
+const RASTER_REST: Duration = Duration::from_millis(120);
+
+/// Margin of the picture around the visible area, as a fraction of the visible size per side.
+const RASTER_MARGIN: f64 = 0.25;
+
+/// Largest side of the picture (pixels); the margin shrinks to keep within it.
+const RASTER_MAX_SIDE: usize = 4096;
 
 /// Zoom range, as a multiple of the fitted scale.
 const ZOOM_RANGE: (f64, f64) = (0.2, 4096.0);
@@ -89,6 +108,123 @@ struct DotLayer {
     radii: Vec<f32>,
     /// The quads of the visible dots (screen points), refilled each frame.
     mesh: Arc<Mesh>,
+    /// The picture of a large layer (module docs).
+    raster: Option<Raster>,
+    /// How many times the picture was drawn.
+    redraws: u64,
+}
+
+/// A layer's dots as one picture.
+struct Raster {
+    /// What it shows: the layer's key, colour, ring or disc, pixels per point.
+    key: ((usize, u64), Color32, bool, u32),
+    /// Screen points per domain unit it was drawn at.
+    px_per_unit: f64,
+    /// Domain point at its top-left corner, and at its bottom-right one.
+    top_left: DVec2,
+    bottom_right: DVec2,
+    texture: TextureHandle,
+}
+
+/// Where a picture lies in the domain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PictureFrame {
+    /// Domain point at the top-left corner.
+    top_left: DVec2,
+    /// Pixels per domain unit (> 0).
+    px_per_unit: f64,
+    /// Width and height in pixels.
+    size: [usize; 2],
+}
+
+/// How a layer's dots look.
+#[derive(Clone, Copy, Debug)]
+struct Ink {
+    colour: Color32,
+    /// Rings instead of discs.
+    ring: bool,
+    /// The sprite of the quads.
+    sprite: egui::TextureId,
+}
+
+/// How a large layer is drawn this frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum RasterUse {
+    /// The picture as it is (moved, or stretched while the view moves).
+    Keep,
+    /// A new picture at the view's scale.
+    Redraw,
+}
+
+/// Rasterizes dots (centres and radii in domain units) into a `size` picture whose top-left
+/// corner is the domain point `top_left`, at `px_per_unit` pixels per domain unit (y down in
+/// the picture, up in the domain). Each dot adds its anti-aliased coverage (a disc, or a ring
+/// of the sprite's proportions), at least a disc of radius `min_px` pixels; the sum is clamped
+/// to full ink. Returns premultiplied `colour` scaled by the coverage.
+fn rasterize(
+    centres: &[[f32; 2]],
+    radii: &[f32],
+    frame: &PictureFrame,
+    ring: bool,
+    colour: Color32,
+    min_px: f32,
+) -> ColorImage {
+    let PictureFrame { top_left, px_per_unit, size } = *frame;
+    let [w, h] = size;
+    let mut ink = vec![0f32; w * h];
+    let s = px_per_unit as f32;
+    let (ox, oy) = (top_left.x as f32, top_left.y as f32);
+    for (c, &r) in centres.iter().zip(radii) {
+        let (x, y) = ((c[0] - ox) * s, (oy - c[1]) * s);
+        let r = (r * s).max(min_px);
+        if x + r < 0.0 || y + r < 0.0 || x - r > w as f32 || y - r > h as f32 {
+            continue;
+        }
+        if r < 1.0 {
+            // Below a pixel: its area, split bilinearly over the four nearest pixel centres.
+            let area = std::f32::consts::PI * r * r;
+            let (fx, fy) = (x - 0.5, y - 0.5);
+            let (ix, iy) = (fx.floor(), fy.floor());
+            let (tx, ty) = (fx - ix, fy - iy);
+            for (dx, dy, weight) in [
+                (0, 0, (1.0 - tx) * (1.0 - ty)),
+                (1, 0, tx * (1.0 - ty)),
+                (0, 1, (1.0 - tx) * ty),
+                (1, 1, tx * ty),
+            ] {
+                let (px, py) = (ix as i64 + dx, iy as i64 + dy);
+                if px >= 0 && py >= 0 && (px as usize) < w && (py as usize) < h {
+                    ink[py as usize * w + px as usize] += area * weight;
+                }
+            }
+            continue;
+        }
+        let x0 = (x - r - 1.0).floor().max(0.0) as usize;
+        let y0 = (y - r - 1.0).floor().max(0.0) as usize;
+        let x1 = ((x + r + 1.0).ceil() as usize).min(w);
+        let y1 = ((y + r + 1.0).ceil() as usize).min(h);
+        for py in y0..y1 {
+            for px in x0..x1 {
+                let d = vec2(px as f32 + 0.5 - x, py as f32 + 0.5 - y).length();
+                let outer = (r + 0.5 - d).clamp(0.0, 1.0);
+                let inner = if ring { (d - 0.72 * r + 0.5).clamp(0.0, 1.0) } else { 1.0 };
+                ink[py * w + px] += outer * inner;
+            }
+        }
+    }
+    let pixels = ink
+        .iter()
+        .map(|&a| {
+            let a = a.min(1.0);
+            Color32::from_rgba_premultiplied(
+                (f32::from(colour.r()) * a) as u8,
+                (f32::from(colour.g()) * a) as u8,
+                (f32::from(colour.b()) * a) as u8,
+                (f32::from(colour.a()) * a) as u8,
+            )
+        })
+        .collect();
+    ColorImage::new(size, pixels)
 }
 
 impl DotLayer {
@@ -106,6 +242,100 @@ impl DotLayer {
             rs => rs.iter().map(|&r| r as f32).collect(),
         };
         self.radii.resize(points.len(), radii.first().copied().unwrap_or(0.0) as f32);
+    }
+
+    /// How the picture serves `view` on `rect`: kept while it covers the visible area at the
+    /// view's scale, or (stretched) while the view moves; redrawn otherwise.
+    fn raster_use(
+        &self,
+        key: ((usize, u64), Color32, bool, u32),
+        view: &View,
+        rect: Rect,
+        resting: bool,
+    ) -> RasterUse {
+        let Some(r) = self.raster.as_ref().filter(|r| r.key == key) else { return RasterUse::Redraw };
+        let (lo, hi) = view.visible(rect);
+        let covers = r.top_left.x <= lo.x
+            && r.bottom_right.x >= hi.x
+            && r.bottom_right.y <= lo.y
+            && r.top_left.y >= hi.y;
+        let same_scale = (r.px_per_unit / view.px_per_unit - 1.0).abs() < 1e-9;
+        if (covers && same_scale) || (!same_scale && !resting) { RasterUse::Keep } else { RasterUse::Redraw }
+    }
+
+    /// The picture of this layer for `view` (module docs), as a textured rectangle, redrawn
+    /// when needed at the screen's pixel size; `resting`: the view has not changed for
+    /// [`RASTER_REST`].
+    fn raster_shape(
+        &mut self,
+        ctx: &egui::Context,
+        view: &View,
+        rect: Rect,
+        ink: Ink,
+        resting: bool,
+    ) -> egui::Shape {
+        let ppp = ctx.pixels_per_point();
+        let key = (self.key.unwrap_or_default(), ink.colour, ink.ring, ppp.to_bits());
+        if self.raster_use(key, view, rect, resting) == RasterUse::Redraw {
+            let (lo, hi) = view.visible(rect);
+            let px_per_unit = view.px_per_unit * f64::from(ppp);
+            let longest = ((hi - lo).max_element() * px_per_unit).max(1.0);
+            let margin = RASTER_MARGIN.min((RASTER_MAX_SIDE as f64 / longest - 1.0).max(0.0) / 2.0);
+            let grow = (hi - lo) * margin;
+            let (lo, hi) = (lo - grow, hi + grow);
+            let size = [
+                (((hi.x - lo.x) * px_per_unit).ceil() as usize).clamp(1, RASTER_MAX_SIDE),
+                (((hi.y - lo.y) * px_per_unit).ceil() as usize).clamp(1, RASTER_MAX_SIDE),
+            ];
+            let top_left = DVec2::new(lo.x, hi.y);
+            self.redraws += 1;
+            let frame = PictureFrame { top_left, px_per_unit, size };
+            let image = rasterize(&self.centres, &self.radii, &frame, ink.ring, ink.colour, MIN_DOT_PX * ppp);
+            let bottom_right = top_left + DVec2::new(size[0] as f64, -(size[1] as f64)) / px_per_unit;
+            match &mut self.raster {
+                Some(r) => {
+                    r.texture.set(image, TextureOptions::LINEAR);
+                    r.key = key;
+                    r.px_per_unit = view.px_per_unit;
+                    r.top_left = top_left;
+                    r.bottom_right = bottom_right;
+                }
+                None => {
+                    let texture = ctx.load_texture("trihex-dots", image, TextureOptions::LINEAR);
+                    self.raster =
+                        Some(Raster { key, px_per_unit: view.px_per_unit, top_left, bottom_right, texture });
+                }
+            }
+        }
+        let r = self.raster.as_ref().expect("drawn above");
+        let screen = Rect::from_two_pos(
+            view.screen_from_domain(rect, r.top_left),
+            view.screen_from_domain(rect, r.bottom_right),
+        );
+        let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
+        let mut mesh = Mesh::with_texture(r.texture.id());
+        mesh.add_rect_with_uv(screen, uv, Color32::WHITE);
+        egui::Shape::mesh(mesh)
+    }
+
+    /// The layer's shape for `view` on `rect` and how many dots it draws: the quads of the
+    /// visible dots, or above [`RASTER_FROM`] dots the picture (module docs).
+    fn shape(
+        &mut self,
+        ctx: &egui::Context,
+        view: &View,
+        rect: Rect,
+        ink: Ink,
+        resting: bool,
+    ) -> (egui::Shape, usize) {
+        if self.centres.len() >= RASTER_FROM {
+            (self.raster_shape(ctx, view, rect, ink, resting), self.centres.len())
+        } else {
+            self.raster = None;
+            let mesh = self.mesh(view, rect, rect, ink.sprite, ink.colour);
+            let drawn = mesh.vertices.len() / 4;
+            (egui::Shape::Mesh(mesh), drawn)
+        }
     }
 
     /// Fills the screen mesh with the dots inside `clip` and returns it.
@@ -194,6 +424,8 @@ pub struct Canvas {
     /// Time spent building the last frame's dot meshes (the part of a frame the dot count
     /// drives).
     pub mesh_time: Duration,
+    /// Time of the last redraw of a layer's picture (module docs), if any was drawn.
+    pub picture_time: Duration,
     /// Dots drawn in the last frame (after culling).
     pub drawn: usize,
 }
@@ -213,6 +445,7 @@ impl Default for Canvas {
             ring: None,
             underlay: None,
             mesh_time: Duration::ZERO,
+            picture_time: Duration::ZERO,
             drawn: 0,
         }
     }
@@ -336,22 +569,27 @@ impl Canvas {
             .get_or_insert_with(|| ctx.load_texture("trihex-ring", sprite(true), TextureOptions::LINEAR))
             .id();
         let start = Instant::now();
+        let resting = self.changed_at.elapsed() >= RASTER_REST;
+        if !resting {
+            ctx.request_repaint_after(RASTER_REST);
+        }
         self.dots.update(input.points, input.radii, input.radii_generation);
         let texture = if input.filled { disc } else { ring };
-        let mesh = self.dots.mesh(&view, rect, rect, texture, input.colour);
-        self.drawn = mesh.vertices.len() / 4;
-        painter.add(egui::Shape::Mesh(mesh));
+        let ink = Ink { colour: input.colour, ring: !input.filled, sprite: texture };
+        let redraws = self.dots.redraws;
+        let (shape, drawn) = self.dots.shape(&ctx, &view, rect, ink, resting);
+        if self.dots.redraws != redraws {
+            self.picture_time = start.elapsed();
+        }
+        self.drawn = drawn;
+        painter.add(shape);
         if let Some(reference) = input.reference {
             let r = input.radii.first().copied().unwrap_or(0.0) * 0.5;
             self.reference.update(reference, &[r], input.radii_generation);
-            let mesh = self.reference.mesh(
-                &view,
-                rect,
-                rect,
-                disc,
-                Color32::from_rgba_unmultiplied(220, 40, 40, 200),
-            );
-            painter.add(egui::Shape::Mesh(mesh));
+            let red = Color32::from_rgba_unmultiplied(220, 40, 40, 200);
+            let ink = Ink { colour: red, ring: false, sprite: disc };
+            let (shape, _) = self.reference.shape(&ctx, &view, rect, ink, resting);
+            painter.add(shape);
         }
         self.mesh_time = start.elapsed();
 
@@ -405,5 +643,59 @@ mod tests {
         assert_eq!(layer.radii[0], 0.01);
         layer.update(&points, &[0.02], 1);
         assert_eq!(layer.radii[0], 0.02);
+    }
+
+    #[test]
+    fn raster_conserves_ink_and_culls() {
+        let frame = PictureFrame { top_left: DVec2::new(0.0, 1.0), px_per_unit: 100.0, size: [100, 100] };
+        let ink = |img: &ColorImage| img.pixels.iter().map(|p| f64::from(p.a()) / 255.0).sum::<f64>();
+        // A dot of radius 3 px in the middle: its area in ink, full at its centre.
+        let img = rasterize(&[[0.5, 0.5]], &[0.03], &frame, false, Color32::BLACK, 0.6);
+        let area = std::f64::consts::PI * 9.0;
+        assert!((ink(&img) - area).abs() < 0.05 * area, "{} vs {area}", ink(&img));
+        assert_eq!(img.pixels[50 * 100 + 50].a(), 255);
+        // Sub-pixel dots keep their area too (0.3 px: π·0.09 each).
+        let centres: Vec<[f32; 2]> = (0..50).map(|i| [0.1 + 0.015 * i as f32, 0.37]).collect();
+        let img = rasterize(&centres, &[0.003; 50], &frame, false, Color32::BLACK, 0.0);
+        let area = 50.0 * std::f64::consts::PI * 0.09;
+        assert!((ink(&img) - area).abs() < 0.05 * area + 0.2, "{} vs {area}", ink(&img));
+        // A ring has less ink than the disc; a dot outside the picture none.
+        let ring = rasterize(&[[0.5, 0.5]], &[0.03], &frame, true, Color32::BLACK, 0.6);
+        assert!(ink(&ring) < 0.7 * std::f64::consts::PI * 9.0 && ink(&ring) > 1.0);
+        let outside = rasterize(&[[1.5, 0.5]], &[0.03], &frame, false, Color32::BLACK, 0.6);
+        assert_eq!(ink(&outside), 0.0);
+    }
+
+    #[test]
+    fn picture_moves_on_pan_stretches_on_zoom_and_is_redrawn() {
+        let ctx = egui::Context::default();
+        let rect = Rect::from_min_size(pos2(0.0, 0.0), vec2(200.0, 100.0));
+        let points =
+            Arc::new((0..RASTER_FROM).map(|i| DVec2::new((i % 1000) as f64 / 1000.0, 0.5)).collect());
+        let mut layer = DotLayer::default();
+        layer.update(&points, &[0.001], 0);
+        let ink = Ink { colour: Color32::BLACK, ring: false, sprite: egui::TextureId::default() };
+        let view = View { centre: DVec2::splat(0.5), px_per_unit: 400.0 };
+        let key = (layer.key.unwrap(), Color32::BLACK, false, ctx.pixels_per_point().to_bits());
+        assert_eq!(layer.raster_use(key, &view, rect, true), RasterUse::Redraw, "no picture yet");
+        let _ = layer.shape(&ctx, &view, rect, ink, true);
+        assert_eq!(layer.raster_use(key, &view, rect, true), RasterUse::Keep);
+        // A pan inside the margin (a quarter of the view per side) keeps it; beyond, redraw.
+        let small = View { centre: view.centre + DVec2::new(0.05, 0.0), ..view };
+        assert_eq!(layer.raster_use(key, &small, rect, true), RasterUse::Keep);
+        let far = View { centre: view.centre + DVec2::new(0.3, 0.0), ..view };
+        assert_eq!(layer.raster_use(key, &far, rect, true), RasterUse::Redraw);
+        // A zoom stretches it while the view moves, and redraws it once it rests.
+        let zoomed = View { px_per_unit: 800.0, ..view };
+        assert_eq!(layer.raster_use(key, &zoomed, rect, false), RasterUse::Keep);
+        assert_eq!(layer.raster_use(key, &zoomed, rect, true), RasterUse::Redraw);
+        // Another colour is another picture; fewer dots than RASTER_FROM are quads.
+        let red = (key.0, Color32::RED, false, key.3);
+        assert_eq!(layer.raster_use(red, &view, rect, true), RasterUse::Redraw);
+        let few = Arc::new(vec![DVec2::splat(0.5)]);
+        layer.update(&few, &[0.001], 1);
+        let (shape, drawn) = layer.shape(&ctx, &view, rect, ink, true);
+        assert!(matches!(shape, egui::Shape::Mesh(m) if m.vertices.len() == 4) && drawn == 1);
+        assert!(layer.raster.is_none());
     }
 }
