@@ -734,6 +734,11 @@ impl TrihexApp {
         self.canvas.picture_time
     }
 
+    /// The sampler's time for the full sampling on screen.
+    pub fn sample_time(&self) -> Duration {
+        self.stipples.as_ref().map_or(Duration::ZERO, |s| s.sample_time)
+    }
+
     /// The domain point at the canvas centre, once the canvas was drawn.
     pub fn view_centre(&self) -> Option<DVec2> {
         self.canvas.view.map(|v| v.centre)

@@ -217,12 +217,14 @@ fn timing_with_1e5_and_1e6_dots() {
         ready(&mut h);
         let mut latencies = Vec::new();
         let mut redraws = Vec::new();
+        let mut samplings = Vec::new();
         for gamma in [2.0, 2.2, 2.4, 2.6, 2.8] {
             let g0 = h.state().points_generation();
             let start = Instant::now();
             h.get_by_role_and_label(Role::Slider, "Gamma").set_value_accesskit(gamma);
             wait_until(&mut h, "resampling", |a| a.points_generation() > g0);
             latencies.push(start.elapsed().as_secs_f64() * 1e3);
+            samplings.push(h.state().sample_time().as_secs_f64() * 1e3);
             // The frame that drew the new points: the quads, or the picture from 10⁶ dots.
             let drawing = if count >= super::canvas::RASTER_FROM {
                 h.state().picture_time()
@@ -246,10 +248,12 @@ fn timing_with_1e5_and_1e6_dots() {
         frames.sort_by(f64::total_cmp);
         latencies.sort_by(f64::total_cmp);
         redraws.sort_by(f64::total_cmp);
+        samplings.sort_by(f64::total_cmp);
         println!(
-            "{count} dots: slider → stipples median {:.1} ms (max {:.1}), drawing them {:.1} ms; pan frame median {:.2} ms, p95 {:.2} ms, mesh {:.2} ms",
+            "{count} dots: slider → stipples median {:.1} ms (max {:.1}; sampling {:.1} ms of it), drawing them {:.1} ms; pan frame median {:.2} ms, p95 {:.2} ms, mesh {:.2} ms",
             latencies[2],
             latencies[4],
+            samplings[2],
             redraws[2],
             frames[30],
             frames[57],
