@@ -473,6 +473,7 @@ impl TrihexApp {
                 domain,
                 region,
                 table: Some(table.as_str()),
+                seed: self.settings.seed,
             },
         );
         if self.canvas.region.is_some() && ui.button("Whole image").clicked() {

@@ -12,9 +12,15 @@
 //! transform exceeds [`MAX_TRANSFORM_K`] (the NUFFT grid's memory grows as K²); the panel says
 //! so.
 //!
+//! # Uniform patch
+//! With *uniform patch* on, the panel analyses instead a uniform sampling of the unit square
+//! through the same table and seed, with as many points as the window holds: the spectrum the
+//! table gives at the window's density, without the image's own structure (which, on a
+//! photograph, puts far more power near DC than the samples do).
+//!
 //! # When it computes
 //! Only while [`SpectrumPanel::ui`] is called; in a background thread; again only when
-//! (generation, domain, region, table) change. The previous result stays visible, with a
+//! (generation, domain, region, table, seed, uniform patch) change. The previous result stays visible, with a
 //! spinner, while the next one is computed.
 
 use std::path::Path;
@@ -27,9 +33,14 @@ use trihex::DVec2;
 use trihex::points::Domain;
 use trihex::spectrum::{self, RadialCurve, SpectrumOptions, SpectrumSummary};
 
+use trihex::density::Procedural;
+use trihex::sampling::{Request, Sampler};
+use trihex::tiling::{LibraryKey, library};
+
 use super::job::{Cancel, Job};
 use super::spectrum_image::periodogram_image;
 use super::target_curve::table_target;
+use crate::cli::lut_args;
 
 /// Largest integer-frequency radius of any transform (periodogram K, or twice the peak
 /// search's k_hi for its half-step grid). The NUFFT keeps G·(K+1) complex values, G ≈ 4K:
@@ -52,8 +63,11 @@ pub struct SpectrumInput<'a> {
     /// The region to analyse: min and max corner in domain units (any order); None = the
     /// whole domain. The largest centred square of it (clipped to the domain) is analysed.
     pub region: Option<(DVec2, DVec2)>,
-    /// The offset table in use (`blue`, `step`, `none`), whose target curve is overlaid.
+    /// The offset table in use (`blue`, `step`, `none` or a `.thl` path), whose target curve
+    /// is overlaid.
     pub table: Option<&'a str>,
+    /// The root seed of the sampling (for the uniform patch).
+    pub seed: u64,
 }
 
 /// The inputs a result depends on (f64 as bits, for exact comparison).
@@ -63,11 +77,14 @@ struct Key {
     domain: [u64; 2],
     region: Option<[u64; 4]>,
     table: Option<String>,
+    /// The seed, when the uniform patch is analysed.
+    patch: Option<u64>,
 }
 
 impl Key {
-    fn of(input: &SpectrumInput<'_>) -> Key {
+    fn of(input: &SpectrumInput<'_>, uniform: bool) -> Key {
         Key {
+            patch: uniform.then_some(input.seed),
             generation: input.generation,
             domain: [input.domain.width.to_bits(), input.domain.height.to_bits()],
             region: input.region.map(|(a, b)| [a.x.to_bits(), a.y.to_bits(), b.x.to_bits(), b.y.to_bits()]),
@@ -113,6 +130,8 @@ impl Window {
 pub struct Analysis {
     /// The square analysed.
     pub window: Window,
+    /// The uniform patch (module docs) was analysed, with as many points as the square holds.
+    pub patch: bool,
     /// The METRICS.md §1 scalars.
     pub summary: SpectrumSummary,
     /// Radial power and anisotropy of the set (annulus centres in f/√N).
@@ -151,6 +170,7 @@ pub fn analyse(
     domain: Domain,
     region: Option<(DVec2, DVec2)>,
     table: Option<&str>,
+    patch: Option<u64>,
     cancel: &Cancel,
 ) -> Option<Result<Analysis, String>> {
     let start = std::time::Instant::now();
@@ -158,9 +178,18 @@ pub fn analyse(
         Ok(w) => w,
         Err(e) => return Some(Err(e)),
     };
-    let cut = window.cut(points);
+    let mut cut = window.cut(points);
     if cut.len() < 2 {
         return Some(Err(format!("a spectrum needs at least 2 points in the window, found {}", cut.len())));
+    }
+    if let Some(seed) = patch {
+        cut = match uniform_patch(cut.len(), table.unwrap_or(lut_args::NONE), seed) {
+            Ok(p) => p,
+            Err(e) => return Some(Err(e)),
+        };
+        if cancel.is_cancelled() {
+            return None;
+        }
     }
     let target = table.map_or(Ok(None), table_target);
     if cancel.is_cancelled() {
@@ -173,13 +202,14 @@ pub fn analyse(
     }
     let image = periodogram_image(&report.periodogram);
     let curve = RadialCurve {
-        label: "this set".into(),
+        label: if patch.is_some() { "uniform patch".into() } else { "this set".into() },
         f_over_sqrt_n: report.radial.f_over_sqrt_n,
         power: report.radial.power,
         anisotropy_db: report.radial.anisotropy_db,
     };
     Some(Ok(Analysis {
         window,
+        patch: patch.is_some(),
         summary: report.summary,
         curve,
         options,
@@ -188,6 +218,19 @@ pub fn analyse(
         target,
         elapsed: start.elapsed(),
     }))
+}
+
+/// About `n` points of a uniform sampling of the unit square through the table `table` (a
+/// `--lut` value) on the default tiling, root seed `seed`.
+fn uniform_patch(n: usize, table: &str, seed: u64) -> Result<Vec<DVec2>, String> {
+    let lib = library(LibraryKey::default()).map_err(|e| format!("default tiling: {e}"))?;
+    let offsets = lut_args::resolve(table, lib).map_err(|e| crate::cli::one_line(&e))?;
+    let sampler = Sampler::new(lib).map_err(|e| format!("sampler: {e}"))?;
+    let request = Request { seed, ..Request::count(n) };
+    let out = sampler
+        .sample(&Procedural::Constant(1.0), &*offsets, &request)
+        .map_err(|e| format!("uniform patch: {e}"))?;
+    Ok(out.samples.iter().map(|s| s.position).collect())
 }
 
 /// A shown result: the analysis and its uploaded texture.
@@ -208,6 +251,8 @@ pub struct SpectrumPanel {
     reference_path: String,
     /// Whether the target curve of the table is drawn.
     show_target: bool,
+    /// Whether the uniform patch (module docs) is analysed instead of the points.
+    uniform: bool,
 }
 
 impl Default for SpectrumPanel {
@@ -236,6 +281,7 @@ impl SpectrumPanel {
             references: Vec::new(),
             reference_path: String::new(),
             show_target: true,
+            uniform: false,
         }
     }
 
@@ -247,12 +293,15 @@ impl SpectrumPanel {
 
     /// Shows the panel, starting an analysis when the input's key changed.
     pub fn ui(&mut self, ui: &mut egui::Ui, input: &SpectrumInput<'_>) {
-        let key = Key::of(input);
+        ui.checkbox(&mut self.uniform, "uniform patch at this density")
+            .on_hover_text("a uniform sampling through the same table and seed, as many points as the region holds: the table's own spectrum, without the image's");
+        let key = Key::of(input, self.uniform);
         if !self.job.has_key(&key) {
             let points = Arc::clone(input.points);
             let (domain, region, table) = (input.domain, input.region, input.table.map(str::to_owned));
+            let patch = key.patch;
             if let Err(e) = self.job.ensure(ui.ctx(), key, move |cancel| {
-                analyse(&points, domain, region, table.as_deref(), cancel)
+                analyse(&points, domain, region, table.as_deref(), patch, cancel)
             }) {
                 self.error = Some(e);
             }
@@ -273,8 +322,9 @@ impl SpectrumPanel {
             } else if let Some(s) = &self.shown {
                 let a = &s.analysis;
                 ui.label(format!(
-                    "{} points in the square [{:.4}, {:.4}) × [{:.4}, {:.4}) (domain units), {:.2} s",
+                    "{} {} the square [{:.4}, {:.4}) × [{:.4}, {:.4}) (domain units), {:.2} s",
                     a.summary.n,
+                    if a.patch { "uniform points at the density of" } else { "points in" },
                     a.window.origin.x,
                     a.window.origin.x + a.window.side,
                     a.window.origin.y,
@@ -515,6 +565,7 @@ mod tests {
                 domain: Domain::UNIT,
                 region: None,
                 table: Some("step"),
+                seed: 1,
             };
             let mut harness = Harness::new_ui(|ui| panel.ui(ui, &input));
             let label = wait_for_label(&mut harness, "P_low").expect("the P_low label appears");
@@ -530,6 +581,44 @@ mod tests {
     }
 
     #[test]
+    fn the_uniform_patch_shows_the_tables_spectrum_without_the_image() {
+        // Stipples of a steep ramp (density 0.05 → 1 across x): the ramp itself is power near
+        // DC. The uniform patch through the same table (none: tile centroids, P_low ≈ 0.2 at
+        // N = 4000) has as many points and a tenth or less of the ramp's P_low.
+        let lib = library(LibraryKey::default()).expect("library");
+        let sampler = Sampler::new(lib).expect("sampler");
+        let ramp = Procedural::Ramp { a: 0.05, b: 1.0 };
+        let none = trihex::sampling::CentroidOffsets::new(lib);
+        let out =
+            sampler.sample(&ramp, &none, &Request { seed: 4, ..Request::count(4000) }).expect("sampled");
+        let points: Vec<DVec2> = out.samples.iter().map(|s| s.position).collect();
+        let run = |patch| {
+            analyse(&points, Domain::UNIT, None, Some("none"), patch, &Cancel::default())
+                .expect("not cancelled")
+                .expect("analysed")
+        };
+        let (image, patch) = (run(None), run(Some(4)));
+        assert!(!image.patch && patch.patch);
+        assert!(
+            (patch.summary.n / image.summary.n - 1.0).abs() < 0.05,
+            "{} vs {}",
+            patch.summary.n,
+            image.summary.n
+        );
+        eprintln!("ramp P_low {:.3}, uniform patch P_low {:.3}", image.summary.p_low, patch.summary.p_low);
+        // Control: the ramp's stipples are far from blue noise at low frequencies.
+        assert!(image.summary.p_low > 0.5, "ramp P_low {}", image.summary.p_low);
+        assert!(
+            patch.summary.p_low < 0.4 && patch.summary.p_low < image.summary.p_low / 10.0,
+            "patch P_low {}",
+            patch.summary.p_low
+        );
+        // A table that cannot be read is an error message.
+        let bad = analyse(&points, Domain::UNIT, None, Some("no/such.thl"), Some(4), &Cancel::default());
+        assert!(matches!(bad, Some(Err(e)) if e.contains("no/such.thl")));
+    }
+
+    #[test]
     fn same_generation_is_not_recomputed_and_a_region_is() {
         let points = Arc::new(trihex::baseline::white_noise(4096, 3));
         let mut panel = SpectrumPanel::new();
@@ -541,6 +630,7 @@ mod tests {
                 domain: Domain::UNIT,
                 region: region.get(),
                 table: None,
+                seed: 1,
             };
             panel.ui(ui, &input);
         });
@@ -573,7 +663,7 @@ mod timing {
     #[ignore = "a measurement of several seconds"]
     fn spectrum_of_100k_points() {
         let points = trihex::baseline::white_noise(100_000, 1);
-        let a = analyse(&points, Domain::UNIT, None, Some("blue"), &Cancel::default())
+        let a = analyse(&points, Domain::UNIT, None, Some("blue"), None, &Cancel::default())
             .expect("not cancelled")
             .expect("analysed");
         eprintln!("10⁵ points: {:.2?} (kmax {}, P_low {:.3})", a.elapsed, a.kmax, a.summary.p_low);
