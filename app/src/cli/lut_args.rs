@@ -1,8 +1,8 @@
 //! `--lut VALUE`, shared by `sample` and `stipple`: which offset table moves each sample from
 //! its tile's centroid (ALGORITHM.md §5).
 //!
-//! VALUE is the name of a shipped table (`step` in this version; `blue` will ship and become
-//! the default, see [`trihex::lut::shipped`]), `none` (no table: every sample at its tile's centroid, the
+//! VALUE is the name of a shipped table (`blue`, the default, or `step`; see
+//! [`trihex::lut::shipped`]), `none` (no table: every sample at its tile's centroid, the
 //! [`CentroidOffsets`] anchor) or the path of a table file (`.thl`, written by `trihex bake`).
 //! A table is validated against the rule library of the run's tiling flags: a table baked for
 //! another tiling, or a damaged or truncated file, is refused with its name and the problem.
@@ -18,8 +18,7 @@ use trihex::tiling::RuleLibrary;
 /// The `--lut` value that selects no table.
 pub const NONE: &str = "none";
 
-/// The default `--lut` where it ships: the blue-noise table (not in this version, so the
-/// default falls back to `none`).
+/// The default `--lut`: the blue-noise table (on the default tiling, which it is baked for).
 pub const DEFAULT: &str = "blue";
 
 /// The table a run uses: `value` if one was given, else the default: [`DEFAULT`] on the
@@ -129,8 +128,10 @@ mod tests {
             resolve(" Step ", default).expect("shipped").name(),
             resolve("step", default).unwrap().name()
         );
-        // Without a blue table shipped, the default is none.
-        assert_eq!(chosen(None, default), NONE);
+        // The default is blue on the default tiling, none on another (the control).
+        assert_eq!(chosen(None, default), DEFAULT);
+        assert_eq!(chosen(None, lib), NONE);
+        assert_eq!(default_name(), "blue");
         assert_eq!(chosen(Some("step"), default), "step");
         let e = resolve("no/such/table.thl", lib).err().expect("missing file").to_string();
         assert!(e.contains("no/such/table.thl") && e.contains("no such table file"), "{e}");

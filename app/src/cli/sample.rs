@@ -43,12 +43,13 @@ impl ThresholdArg {
 /// Arguments of `trihex sample`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Offset table moving each sample from its tile's centroid: `none` (tile centroids) or a
+    /// Offset table moving each sample from its tile's centroid: a shipped table (`blue`,
+    /// Gaussian blue noise, or `step`, for the default tiling), `none` (tile centroids) or a
     /// table file (.thl) from `trihex bake`, baked for the same --lambda/--polyhex/--regular.
     /// With a table, a uniform request (no density, no window) is sampled adaptively from a
-    /// constant density, since the level layout places centroids only. `step` ships with
-    /// trihex, for the default tiling; the default is `none`.
-    #[arg(long, value_name = "step|none|FILE.thl")]
+    /// constant density, since the level layout places centroids only. The default is `blue`
+    /// on the default tiling (`none` with --rank-prefix or on any other tiling).
+    #[arg(long, value_name = "blue|step|none|FILE.thl")]
     lut: Option<String>,
     /// About this many points: in the window (or the density's domain), within 1% for
     /// N ≥ 10⁴ when a density is given. Without a density and window: every tile of the first

@@ -64,11 +64,11 @@ pub struct Args {
     mapping: MappingArgs,
     #[command(flatten)]
     tiling: TilingArgs,
-    /// Offset table moving each dot from its tile's centroid: `none` (tile centroids) or a
+    /// Offset table moving each dot from its tile's centroid: a shipped table (`blue`,
+    /// Gaussian blue noise, or `step`, for the default tiling), `none` (tile centroids) or a
     /// table file (.thl) from `trihex bake`, baked for the same --lambda/--polyhex/--regular.
-    /// `step` ships with trihex, for the default tiling (`blue`, Gaussian blue noise, will
-    /// ship too and become the default there); the default is `none`.
-    #[arg(long, value_name = "step|none|FILE.thl")]
+    /// The default is `blue` on the default tiling, `none` on any other.
+    #[arg(long, value_name = "blue|step|none|FILE.thl")]
     lut: Option<String>,
     /// Page size: A0–A6, Letter, Legal (turned to the image's orientation, see
     /// --orientation) or WIDTHxHEIGHTmm (e.g. 300x200mm, as given).

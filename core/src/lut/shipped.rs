@@ -2,10 +2,10 @@
 //!
 //! | name | file | target | key |
 //! |---|---|---|---|
+//! | `blue` | `blue.thl` | Gaussian blue noise, `gbn` | position |
 //! | `step` | `step.thl` | step spectrum, `step:0.4` | shape |
 //!
-//! The blue-noise table (`blue`, position key) is not shipped yet: its bake did not finish in
-//! time for this version. The table is baked for the default tiling (λ = 37, trihexes m = 3,
+//! Each table is baked for the default tiling (λ = 37, trihexes m = 3,
 //! shuffled borders) by `trihex bake`; `resources/lut/MANIFEST.md` records the commands, parameters, seeds, sizes
 //! and checksums. A table is decoded and validated (magic, version, CRC-32,
 //! the rule library's checksum) the first time it is asked for, then kept for the life of the
@@ -30,12 +30,20 @@ struct Shipped {
     table: OnceLock<Result<OffsetLut, String>>,
 }
 
-static SHIPPED: [Shipped; 1] = [Shipped {
-    name: "step",
-    about: "step spectrum with cutoff ν0 = 0.4·√N (Heck et al. 2013), shape key",
-    bytes: include_bytes!("../../../resources/lut/step.thl"),
-    table: OnceLock::new(),
-}];
+static SHIPPED: [Shipped; 2] = [
+    Shipped {
+        name: "blue",
+        about: "Gaussian blue noise (GBN, Ahmed et al. 2022), position key",
+        bytes: include_bytes!("../../../resources/lut/blue.thl"),
+        table: OnceLock::new(),
+    },
+    Shipped {
+        name: "step",
+        about: "step spectrum with cutoff ν0 = 0.4·√N (Heck et al. 2013), shape key",
+        bytes: include_bytes!("../../../resources/lut/step.thl"),
+        table: OnceLock::new(),
+    },
+];
 
 /// Why a shipped table cannot be used.
 #[derive(Debug, thiserror::Error)]

@@ -110,7 +110,6 @@ fn blue() -> &'static trihex::lut::OffsetLut {
 /// P_low and the radial peak at r = 18 (the radial curve's ±0.3 is not met yet: see the
 /// ignored test below).
 #[test]
-#[ignore = "the blue table is not shipped in this version"]
 fn blue_table_meets_the_low_frequency_and_peak_targets_at_r18_and_centroids_do_not() {
     let reference = gbn();
     let failures = blue_failures(&column_quality(&blue(), 18), &reference, false);
@@ -210,7 +209,6 @@ fn a_million_blue_points_are_isotropic_and_have_no_2d_peak() {
 }
 
 #[test]
-#[ignore = "the blue table is not shipped in this version"]
 fn camera_stippled_through_the_blue_table_reproduces_its_density() {
     let dir = tempfile::tempdir().expect("temp dir");
     let camera = shared_dir().join("images/camera.png");

@@ -74,7 +74,8 @@ fn bad_sample_requests_are_refused() {
         std::fs::read(&file).unwrap()
     };
     let default = std::fs::read(&out).unwrap();
-    assert_eq!(default, with("none"), "blue is not shipped in this version: the default is none");
+    assert_eq!(default, with("blue"), "the default table is blue");
+    assert_ne!(default, with("none"));
     assert_ne!(default, with("step"));
     // On another tiling the default is none (the shipped tables are for the default tiling).
     let o = trihex(&["sample", "--count", "100", "--lambda", "19", "-o", out.to_str().unwrap()]);
