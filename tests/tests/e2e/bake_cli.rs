@@ -135,9 +135,9 @@ fn damaged_tables_are_refused() {
     let o = sample(missing.to_str().unwrap(), &out);
     assert_refused(&o, "missing");
     assert!(stderr(&o).contains("missing.thl"), "{}", stderr(&o));
-    let o = sample("blue", &out);
-    assert_refused(&o, "a shipped name not in this build");
-    assert!(stderr(&o).contains("--lut blue"), "{}", stderr(&o));
+    let o = sample("purple", &out);
+    assert_refused(&o, "a name that is neither shipped nor a file");
+    assert!(stderr(&o).contains("--lut purple"), "{}", stderr(&o));
     assert!(!out.exists(), "a refused run wrote its output");
 }
 

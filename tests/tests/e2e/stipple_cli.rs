@@ -260,7 +260,7 @@ fn svg_pages_have_mm_sizes_a_layer_metadata_and_about_n_dots() {
             assert!((10.0..=pw - 10.0).contains(&x) && (10.0..=ph - 10.0).contains(&y) && r > 0.0, "{c:?}");
         }
         let text = std::fs::read_to_string(&out).unwrap();
-        for key in ["image:", "mapping: {", "seed: 5", "lambda 37", "polyhex m 3", "table: none"] {
+        for key in ["image:", "mapping: {", "seed: 5", "lambda 37", "polyhex m 3", "table: shipped `blue`"] {
             assert!(text.contains(key), "{page}: metadata lacks {key:?}");
         }
         if image == ramp {
