@@ -11,7 +11,7 @@
 use std::path::Path;
 
 use anyhow::{Result, bail};
-use trihex::lut::{read_lut, shipped};
+use trihex::lut::{OffsetLut, read_lut, shipped};
 use trihex::sampling::{CentroidOffsets, OffsetTable};
 use trihex::tiling::RuleLibrary;
 
@@ -48,16 +48,31 @@ pub fn is_none(value: &str) -> bool {
     value.trim().eq_ignore_ascii_case(NONE)
 }
 
-/// The offset table `value` selects for `library` (module docs). Errors name the flag, the
-/// value and the problem: a missing file, a file that is not a table, a damaged or truncated
-/// one (checksum/length), or one baked for another tiling.
-pub fn resolve(value: &str, library: &RuleLibrary) -> Result<Box<dyn OffsetTable>> {
+/// A table `value` selects: a shipped one (decoded once per process) or a file's.
+enum Selected {
+    Shipped(&'static OffsetLut),
+    File(Box<OffsetLut>),
+}
+
+impl Selected {
+    fn lut(&self) -> &OffsetLut {
+        match self {
+            Selected::Shipped(lut) => lut,
+            Selected::File(lut) => lut,
+        }
+    }
+}
+
+/// The table `value` selects for `library`, `None` for `none` (module docs). Errors name the
+/// flag, the value and the problem: a missing file, a file that is not a table, a damaged or
+/// truncated one (checksum/length), or one baked for another tiling.
+fn select(value: &str, library: &RuleLibrary) -> Result<Option<Selected>> {
     if is_none(value) {
-        return Ok(Box::new(CentroidOffsets::new(library)));
+        return Ok(None);
     }
     if shipped::about(value).is_some() {
         return match shipped::load(value, library) {
-            Ok(table) => Ok(Box::new(table)),
+            Ok(table) => Ok(Some(Selected::Shipped(table))),
             Err(e) => bail!("--lut {value}: {e}"),
         };
     }
@@ -72,30 +87,27 @@ pub fn resolve(value: &str, library: &RuleLibrary) -> Result<Box<dyn OffsetTable
         );
     }
     match read_lut(path, library) {
-        Ok(lut) => Ok(Box::new(lut)),
+        Ok(lut) => Ok(Some(Selected::File(Box::new(lut)))),
         // The I/O variant already names the path.
         Err(e @ trihex::lut::LutFileError::Io { .. }) => bail!("--lut: {e}"),
         Err(e) => bail!("--lut {value}: {e}"),
     }
 }
 
+/// The offset table `value` selects for `library` (module docs): the centroid table for
+/// `none`. Errors as [`select`]'s: they name the flag, the value and the problem.
+pub fn resolve(value: &str, library: &RuleLibrary) -> Result<Box<dyn OffsetTable>> {
+    Ok(match select(value, library)? {
+        None => Box::new(CentroidOffsets::new(library)),
+        Some(Selected::Shipped(table)) => Box::new(table),
+        Some(Selected::File(lut)) => lut,
+    })
+}
+
 /// The spectrum target (the `bake --target` text, from its metadata) of the table `value`
 /// selects for `library`; `None` for `none`. Errors as [`resolve`]'s.
 pub fn baked_target(value: &str, library: &RuleLibrary) -> Result<Option<String>> {
-    if is_none(value) {
-        return Ok(None);
-    }
-    if shipped::about(value).is_some() {
-        return match shipped::load(value, library) {
-            Ok(table) => Ok(Some(table.meta().target.clone())),
-            Err(e) => bail!("--lut {value}: {e}"),
-        };
-    }
-    match read_lut(Path::new(value), library) {
-        Ok(lut) => Ok(Some(lut.meta().target.clone())),
-        Err(e @ trihex::lut::LutFileError::Io { .. }) => bail!("--lut: {e}"),
-        Err(e) => bail!("--lut {value}: {e}"),
-    }
+    Ok(select(value, library)?.map(|s| s.lut().meta().target.clone()))
 }
 
 /// One line describing the table `value` selects (for reports and file metadata).
