@@ -249,12 +249,20 @@ impl TrihexApp {
         }
     }
 
+    /// Asks for the full sampling when the settings changed; true if it did.
+    fn request_full(&mut self) -> bool {
+        let spec = self.full_spec();
+        if self.requested.as_ref() == Some(&spec) {
+            return false;
+        }
+        self.requested = Some(spec.clone());
+        self.sample_job = Some(self.worker.submit(Job::Sample(Box::new(spec))));
+        true
+    }
+
     /// Asks for a sampling when the settings or the zoomed view changed.
     fn request(&mut self, ctx: &egui::Context) {
-        let spec = self.full_spec();
-        if self.requested.as_ref() != Some(&spec) {
-            self.requested = Some(spec.clone());
-            self.sample_job = Some(self.worker.submit(Job::Sample(Box::new(spec))));
+        if self.request_full() {
             return;
         }
         let Some(full) = self.stipples.as_ref() else { return };
@@ -618,6 +626,8 @@ impl eframe::App for TrihexApp {
             }
         }
 
+        // Settings changed in the panels above: the worker starts now, while the canvas draws.
+        self.request_full();
         self.update_radii();
         egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| {
             if let Some(m) = self.message.clone() {

@@ -106,13 +106,19 @@ struct DotLayer {
     centres: Vec<[f32; 2]>,
     /// Radii (domain units).
     radii: Vec<f32>,
-    /// The quads of the visible dots (screen points), refilled each frame.
+    /// The quads of the visible dots (screen points), refilled when its key changes.
     mesh: Arc<Mesh>,
+    /// What `mesh` shows: the cache key, the view, the canvas and clip rectangles, the
+    /// texture and the colour (bit patterns, so any change refills it).
+    mesh_key: Option<MeshKey>,
     /// The picture of a large layer (module docs).
     raster: Option<Raster>,
     /// How many times the picture was drawn.
     redraws: u64,
 }
+
+/// What a layer's mesh was filled for (see [`DotLayer::mesh`]).
+type MeshKey = ((usize, u64), [u64; 3], [u32; 8], egui::TextureId, Color32);
 
 /// A layer's dots as one picture.
 struct Raster {
@@ -347,6 +353,28 @@ impl DotLayer {
         texture: egui::TextureId,
         colour: Color32,
     ) -> Arc<Mesh> {
+        let bits = |r: Rect| [r.min.x, r.min.y, r.max.x, r.max.y].map(f32::to_bits);
+        let [a, b] = [bits(rect), bits(clip)];
+        let key = (
+            self.key.unwrap_or_default(),
+            [view.centre.x.to_bits(), view.centre.y.to_bits(), view.px_per_unit.to_bits()],
+            [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]],
+            texture,
+            colour,
+        );
+        if self.mesh_key == Some(key) {
+            return self.mesh.clone();
+        }
+        self.mesh_key = Some(key);
+        if Arc::get_mut(&mut self.mesh).is_none() {
+            // Last frame's shape still holds it: start afresh rather than copy it to clear it.
+            let n = self.centres.len();
+            self.mesh = Arc::new(Mesh {
+                vertices: Vec::with_capacity(4 * n),
+                indices: Vec::with_capacity(6 * n),
+                texture_id: texture,
+            });
+        }
         let mesh = Arc::make_mut(&mut self.mesh);
         mesh.texture_id = texture;
         mesh.vertices.clear();
@@ -638,6 +666,14 @@ mod tests {
         let mesh = layer.mesh(&view, rect, rect, egui::TextureId::default(), Color32::BLACK);
         assert_eq!(mesh.vertices.len(), 4, "the far dot is culled");
         assert!((mesh.vertices[2].pos.x - 51.0).abs() < 1e-4);
+        // The same view reuses the mesh; a moved view refills it.
+        let again = layer.mesh(&view, rect, rect, egui::TextureId::default(), Color32::BLACK);
+        assert!(Arc::ptr_eq(&mesh, &again), "an unchanged view keeps the mesh");
+        drop((mesh, again));
+        let moved = View { centre: DVec2::new(0.6, 0.5), ..view };
+        let mesh = layer.mesh(&moved, rect, rect, egui::TextureId::default(), Color32::BLACK);
+        assert!((mesh.vertices[2].pos.x - 41.0).abs() < 1e-4, "the moved view refills the mesh");
+        drop(mesh);
         // Same key: the cache is kept; a new generation rebuilds it.
         layer.update(&points, &[0.02], 0);
         assert_eq!(layer.radii[0], 0.01);

@@ -11,6 +11,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
+use rayon::prelude::*;
 use trihex::DVec2;
 use trihex::density::{
     Density, DensityMapping, ImageDensity, ImageLimits, Luminance, load_luminance, load_luminance_bytes,
@@ -267,14 +268,14 @@ fn underlay(density: &ImageDensity) -> egui::ColorImage {
     let (tw, th) = (w.div_ceil(step), h.div_ceil(step));
     let top = density.max_value();
     let domain = density.domain();
-    let mut pixels = Vec::with_capacity(tw * th);
-    for row in 0..th {
-        for col in 0..tw {
+    let mut pixels = vec![egui::Color32::WHITE; tw * th];
+    pixels.par_chunks_mut(tw).enumerate().for_each(|(row, line)| {
+        for (col, px) in line.iter_mut().enumerate() {
             let p = domain.pixel_center((col * step).min(w - 1), (row * step).min(h - 1), w, h);
             let rel = if top > 0.0 { (density.value(p) / top).clamp(0.0, 1.0) } else { 0.0 };
             let v = (255.0 * (1.0 - rel)) as u8;
-            pixels.push(egui::Color32::from_rgb(v, v, v));
+            *px = egui::Color32::from_rgb(v, v, v);
         }
-    }
+    });
     egui::ColorImage::new([tw, th], pixels)
 }

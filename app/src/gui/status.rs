@@ -90,13 +90,10 @@ pub fn ui(ui: &mut egui::Ui, info: &Info<'_>) -> bool {
         if let Some(p) = info.progress {
             ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
                 cancel = ui.button("Cancel").clicked();
-                match p.fraction {
-                    Some(f) => {
-                        ui.add(egui::ProgressBar::new(f).desired_width(140.0).show_percentage());
-                    }
-                    None => {
-                        ui.spinner();
-                    }
+                // No spinner for an unknown fraction: it would ask for a frame at every refresh
+                // and take a core from the worker. The elapsed time ticks at 10 Hz instead.
+                if let Some(f) = p.fraction {
+                    ui.add(egui::ProgressBar::new(f).desired_width(140.0).show_percentage());
                 }
                 ui.label(format!("{} ({:.1} s)", p.stage, p.started.elapsed().as_secs_f64()));
             });

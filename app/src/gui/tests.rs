@@ -40,6 +40,34 @@ fn wait_until(h: &mut Harness<'_, TrihexApp>, what: &str, done: impl Fn(&TrihexA
     h.step();
 }
 
+/// When the app next wants a frame: set by its repaint requests (immediate or delayed).
+type Due = std::sync::Arc<std::sync::Mutex<Option<Instant>>>;
+
+/// Records the app's repaint requests from now on, as an event loop would see them.
+fn frames_on_request(h: &Harness<'_, TrihexApp>) -> Due {
+    let due: Due = Default::default();
+    let mark = due.clone();
+    h.ctx.set_request_repaint_callback(move |info| {
+        let at = Instant::now() + info.delay;
+        if let Ok(mut d) = mark.lock() {
+            *d = Some(d.map_or(at, |t| t.min(at)));
+        }
+    });
+    due
+}
+
+/// Sleeps until a frame is due, then runs it.
+fn step_when_due(h: &mut Harness<'_, TrihexApp>, due: &Due) {
+    loop {
+        let ready = due.lock().map(|mut d| d.take_if(|t| *t <= Instant::now()).is_some()).unwrap_or(true);
+        if ready {
+            h.step();
+            return;
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+}
+
 /// Waits for the first stipples and for the worker to be idle.
 fn ready(h: &mut Harness<'_, TrihexApp>) {
     wait_until(h, "the first stipples", |a| a.point_count() > 0 && !a.is_busy());
@@ -205,25 +233,40 @@ fn a_missing_table_is_reported_and_the_stipples_stay() {
 /// The interactive targets with 10⁵ dots (run in release: `cargo test --release -p trihex-app
 /// timing -- --ignored --nocapture`): slider → new stipples latency, and the CPU time of pan
 /// frames (layout, dot mesh, tessellation; no GPU).
+/// Slider-to-stipples latency and pan frames, CPU time (kittest has no GPU): after the input
+/// frame, frames run only when the app asks for one, as in eframe's event loop, so idle
+/// frames do not take cores from the worker. The latency ends with the frame that draws the
+/// new points; a screen adds its presentation (at most one refresh) on top.
 #[test]
 #[ignore = "timing; run in release"]
 fn timing_with_1e5_and_1e6_dots() {
-    for count in [100_000, 1_000_000] {
+    for (count, table) in [(100_000, "blue"), (100_000, "none"), (1_000_000, "blue")] {
         let mut h = harness(Settings {
             amount: AmountSetting::Count(count),
-            table: "none".into(),
+            table: table.into(),
             ..Settings::default()
         });
         ready(&mut h);
+        let due = frames_on_request(&h);
         let mut latencies = Vec::new();
         let mut redraws = Vec::new();
         let mut samplings = Vec::new();
+        let mut frame_counts = Vec::new();
         for gamma in [2.0, 2.2, 2.4, 2.6, 2.8] {
             let g0 = h.state().points_generation();
             let start = Instant::now();
             h.get_by_role_and_label(Role::Slider, "Gamma").set_value_accesskit(gamma);
-            wait_until(&mut h, "resampling", |a| a.points_generation() > g0);
+            // The frame of the input event, then frames only when the app asks for one (the
+            // worker's wake-up, a progress tick), as eframe's event loop runs them.
+            h.step();
+            let mut frames = 1;
+            while h.state().points_generation() == g0 {
+                assert!(start.elapsed() < TIMEOUT, "timed out waiting for the resampling");
+                step_when_due(&mut h, &due);
+                frames += 1;
+            }
             latencies.push(start.elapsed().as_secs_f64() * 1e3);
+            frame_counts.push(frames);
             samplings.push(h.state().sample_time().as_secs_f64() * 1e3);
             // The frame that drew the new points: the quads, or the picture from 10⁶ dots.
             let drawing = if count >= super::canvas::RASTER_FROM {
@@ -250,7 +293,7 @@ fn timing_with_1e5_and_1e6_dots() {
         redraws.sort_by(f64::total_cmp);
         samplings.sort_by(f64::total_cmp);
         println!(
-            "{count} dots: slider → stipples median {:.1} ms (max {:.1}; sampling {:.1} ms of it), drawing them {:.1} ms; pan frame median {:.2} ms, p95 {:.2} ms, mesh {:.2} ms",
+            "{count} dots, table {table}: slider → stipples median {:.1} ms (max {:.1}; sampling {:.1} ms of it; frames {frame_counts:?}), drawing them {:.1} ms; pan frame median {:.2} ms, p95 {:.2} ms, mesh {:.2} ms",
             latencies[2],
             latencies[4],
             samplings[2],

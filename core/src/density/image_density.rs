@@ -3,6 +3,8 @@
 use std::io::{BufRead, Cursor, Seek};
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use super::field::{Density, Rect};
 use super::mapping::{DensityMapping, Luminance};
 use super::mip::{MipPyramid, PixelRect};
@@ -152,7 +154,8 @@ impl ImageDensity {
             .ok_or(DensityError::Empty { width, height })?;
             luminance = image::imageops::blur(&buf, mapping.blur_px as f32).into_raw();
         }
-        let values = luminance.iter().map(|&y| mapping.map(f64::from(y)) as f32).collect();
+        // Per pixel, so the result is the same on any number of threads.
+        let values = luminance.par_iter().map(|&y| mapping.map(f64::from(y)) as f32).collect();
         ImageDensity::from_values(width, height, values)
     }
 
