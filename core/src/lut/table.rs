@@ -233,6 +233,19 @@ impl OffsetTable for OffsetLut {
     fn name(&self) -> &str {
         &self.name
     }
+
+    #[inline]
+    fn warm(&self, parent: ParentKey, column: f64) {
+        // `column` is an upper bound (the tile's density bound): columns ⌊column⌋/2 …
+        // ⌊column⌋ + 1 of the row, adjacent in the triangle layout.
+        let c = (column.max(1.0) as usize).clamp(2, self.lambda - 1);
+        let row = self.design.row(parent, self.lambda) * entries_per_row(self.lambda);
+        let (start, end) = (row + entry((c / 2).max(1), 0), row + entry((c + 2).min(self.lambda), 0));
+        let Some(span) = self.data.get(start..end) else { return };
+        // One byte per 64-byte line (32 entries), combined so the reads are kept.
+        let touched = span.iter().step_by(32).chain(span.last()).fold(0i8, |a, v| a ^ v[0]);
+        std::hint::black_box(touched);
+    }
 }
 
 /// Per row of `design`: where column 1's only entry starts (the parent's centroid relative

@@ -40,6 +40,12 @@ pub trait OffsetTable: Send + Sync {
 
     /// A short name for reports and file metadata.
     fn name(&self) -> &str;
+
+    /// Reads, and so brings into the cache, the memory that `offset(parent, c, ·)` will read
+    /// for columns c near `column` (a fractional estimate). Only a speed hint: it changes no
+    /// result. The default does nothing (a table that computes its offsets).
+    #[inline]
+    fn warm(&self, _parent: ParentKey, _column: f64) {}
 }
 
 /// The table without optimized offsets: every child at its own centroid, except that the
@@ -83,6 +89,11 @@ impl<T: OffsetTable + ?Sized> OffsetTable for &T {
 
     fn name(&self) -> &str {
         (**self).name()
+    }
+
+    #[inline]
+    fn warm(&self, parent: ParentKey, column: f64) {
+        (**self).warm(parent, column)
     }
 }
 

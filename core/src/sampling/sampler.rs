@@ -566,6 +566,18 @@ impl<'a> Sampler<'a> {
                 let from = stack.len();
                 self.push_children(ctx, &e, &mut stack, stats)?;
                 stack[from..].reverse();
+                // The children that will emit read their offsets soon: start those reads
+                // together, rather than one cache miss per child later. Their column is at
+                // most bound · scale · area (ρ of a tile below λ: it emits).
+                let area = self.levels[e.tile.level as usize + 1].area;
+                for c in &stack[from..] {
+                    let column = c.bound * ctx.scale * area;
+                    if column < self.lambda as f64 {
+                        let key =
+                            ParentKey { shape: c.tile.shape, rank: c.rank, parent_shape: c.parent_shape };
+                        ctx.offsets.warm(key, column);
+                    }
+                }
             } else {
                 stats.emitting += 1;
                 self.emit(ctx, &e, &mut values, out);
