@@ -78,6 +78,11 @@ pub struct Args {
     /// Seed choosing the root tile's shape.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Deepest tiling level a sample may have (1 or more; default: no limit). Below it the
+    /// density saturates at λ samples per tile of the level above, so dense areas get fewer
+    /// points than asked for.
+    #[arg(long, value_name = "L", value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "rank_prefix")]
+    max_level: Option<u32>,
     /// Worker threads (0: all cores). The output is the same for every count.
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -107,7 +112,8 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let offsets = lut_args::resolve(&lut, lib)?;
     let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
-    if centroids_only && args.density.is_none() && args.density_fn.is_none() && window.is_none() {
+    let plain = args.density.is_none() && args.density_fn.is_none() && window.is_none();
+    if centroids_only && plain && args.max_level.is_none() {
         let root = Root::from_seed(lib, args.seed);
         let plan = if args.rank_prefix {
             UniformPlan::rank_prefix(lib, args.count)?
@@ -128,6 +134,7 @@ pub fn run(args: &Args) -> Result<()> {
         region: window,
         threshold: args.threshold.threshold(),
         seed: args.seed,
+        max_level: args.max_level,
     };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build().context("thread pool")?;
     let start = Instant::now();

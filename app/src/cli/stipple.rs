@@ -109,6 +109,11 @@ pub struct Args {
     /// Seed choosing the root tile's shape (same seed, same dots).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Deepest tiling level a dot may have (1 or more; default: no limit). Below it the
+    /// density saturates at λ dots per tile of the level above: the darkest areas get no
+    /// denser, and the dot count falls short of --count there.
+    #[arg(long, value_name = "L", value_parser = clap::value_parser!(u32).range(1..))]
+    max_level: Option<u32>,
 }
 
 /// The image to stipple and how messages name it.
@@ -206,6 +211,7 @@ pub fn run(args: &Args) -> Result<()> {
         region: None,
         threshold: Threshold::default(),
         seed: args.seed,
+        max_level: args.max_level,
     };
     let sampling = sampler.sample(&source.density, offsets.as_ref(), &request).context("sampling")?;
     let domain = source.density.domain();
@@ -295,6 +301,7 @@ fn metadata(
         ),
         ("mapping", serde_json::to_string(mapping)?),
         ("seed", args.seed.to_string()),
+        ("max level", args.max_level.map_or_else(|| "none".to_string(), |l| l.to_string())),
         (
             "tiling",
             format!(

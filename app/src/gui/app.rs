@@ -178,6 +178,7 @@ impl TrihexApp {
             page: s.export.clone(),
             view: None,
             reference: s.overlays.reference,
+            max_level: s.max_level,
         }
     }
 
@@ -580,6 +581,8 @@ impl eframe::App for TrihexApp {
                     summary: self.stipples.as_ref().map(|s| s.sampling.summary),
                     dialogs: self.dialogs,
                     overlay_status: &self.overlay_status,
+                    deepest_level: tiling_library().map_or(1, |l| l.subdivision().max_level()),
+                    levels: self.shown().map(|s| s.levels),
                 };
                 let actions = panels::ui(ui, &mut self.settings, &mut self.path_text, &info);
                 if actions.open_dialog {
@@ -659,6 +662,7 @@ impl eframe::App for TrihexApp {
                 colour: Color32::from_rgb(r, g, b),
                 filled: self.settings.dots.filled,
                 underlay: self.settings.overlays.image.then_some(&shown.underlay),
+                max_zoom: self.settings.max_zoom,
             };
             let out = self.canvas.ui(ui, &input);
             self.frame_time = self.canvas.mesh_time;
@@ -753,6 +757,11 @@ impl TrihexApp {
     /// The domain point at the canvas centre, once the canvas was drawn.
     pub fn view_centre(&self) -> Option<DVec2> {
         self.canvas.view.map(|v| v.centre)
+    }
+
+    /// The smallest and largest level of the dots on screen.
+    pub fn shown_levels(&self) -> Option<(u8, u8)> {
+        self.shown().map(|s| s.levels)
     }
 
     /// Whether a job is queued or running.

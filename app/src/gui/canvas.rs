@@ -43,8 +43,9 @@ const RASTER_MARGIN: f64 = 0.25;
 /// Largest side of the picture (pixels); the margin shrinks to keep within it.
 const RASTER_MAX_SIDE: usize = 4096;
 
-/// Zoom range, as a multiple of the fitted scale.
-const ZOOM_RANGE: (f64, f64) = (0.2, 4096.0);
+/// Zoom range, as a multiple of the fitted scale: the widest the zoom limit setting allows
+/// (`settings::MAX_ZOOM_RANGE` bounds the limit itself).
+const ZOOM_RANGE: (f64, f64) = (0.2, 65_536.0);
 
 /// The view: which domain point is at the canvas centre and how large a domain unit is.
 ///
@@ -87,10 +88,11 @@ impl View {
     }
 
     /// Zooms by `factor` keeping the domain point under `anchor` in place; the scale stays
-    /// within [`ZOOM_RANGE`] of `fitted`.
-    fn zoom_at(&mut self, rect: Rect, anchor: Pos2, factor: f64, fitted: f64) {
+    /// within [`ZOOM_RANGE`] of `fitted`, and at most `max_zoom` times it.
+    fn zoom_at(&mut self, rect: Rect, anchor: Pos2, factor: f64, fitted: f64, max_zoom: f64) {
         let before = self.domain_from_screen(rect, anchor);
-        let ppu = (self.px_per_unit * factor).clamp(fitted * ZOOM_RANGE.0, fitted * ZOOM_RANGE.1);
+        let top = max_zoom.clamp(1.0, ZOOM_RANGE.1);
+        let ppu = (self.px_per_unit * factor).clamp(fitted * ZOOM_RANGE.0, fitted * top);
         self.px_per_unit = ppu;
         let after = self.domain_from_screen(rect, anchor);
         self.centre += before - after;
@@ -419,6 +421,8 @@ pub struct CanvasInput<'a> {
     pub filled: bool,
     /// The underlay picture, when shown.
     pub underlay: Option<&'a Arc<ColorImage>>,
+    /// The zoom limit, as a multiple of the fitted scale.
+    pub max_zoom: f64,
 }
 
 /// What happened on the canvas this frame.
@@ -546,7 +550,7 @@ impl Canvas {
             let (scroll, pinch) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
             let factor = f64::from(pinch) * (f64::from(scroll) / 200.0).exp();
             if (factor - 1.0).abs() > 1e-6 {
-                view.zoom_at(rect, pointer, factor, fitted.px_per_unit);
+                view.zoom_at(rect, pointer, factor, fitted.px_per_unit, input.max_zoom);
                 self.fitted = false;
                 changed = true;
             }
@@ -643,7 +647,7 @@ mod tests {
         let fitted = v.px_per_unit;
         let anchor = pos2(300.0, 150.0);
         let before = v.domain_from_screen(rect, anchor);
-        v.zoom_at(rect, anchor, 3.0, fitted);
+        v.zoom_at(rect, anchor, 3.0, fitted, ZOOM_RANGE.1);
         assert!((v.px_per_unit / fitted - 3.0).abs() < 1e-12);
         assert!((v.domain_from_screen(rect, anchor) - before).length() < 1e-6);
         // Round trip and the visible rectangle.
@@ -652,8 +656,11 @@ mod tests {
         let (lo, hi) = v.visible(rect);
         assert!(lo.x < before.x && before.x < hi.x && lo.y < before.y && before.y < hi.y);
         // The zoom range holds.
-        v.zoom_at(rect, anchor, 1e9, fitted);
+        v.zoom_at(rect, anchor, 1e9, fitted, ZOOM_RANGE.1);
         assert!((v.px_per_unit / fitted - ZOOM_RANGE.1).abs() < 1e-9);
+        // The user's limit holds below it.
+        v.zoom_at(rect, anchor, 1e9, fitted, 64.0);
+        assert!((v.px_per_unit / fitted - 64.0).abs() < 1e-9);
     }
 
     #[test]

@@ -9,7 +9,8 @@ use trihex::density::DensityMapping;
 use trihex::sampling::SampleSummary;
 
 use super::settings::{
-    AmountSetting, BorderColour, COUNT_RANGE, ImageSource, LUMINANCES, PER_MM2_RANGE, Settings, SizeMode,
+    AmountSetting, BorderColour, COUNT_RANGE, DEFAULT_LEVEL_LIMIT, ImageSource, LUMINANCES, MAX_ZOOM_RANGE,
+    PER_MM2_RANGE, Settings, SizeMode,
 };
 use crate::cli::lut_args;
 use crate::cli::stipple::dot_size::MAX_DOT_MM;
@@ -26,6 +27,10 @@ pub struct Info<'a> {
     pub dialogs: bool,
     /// The tile overlay's status line.
     pub overlay_status: &'a str,
+    /// The tiling's deepest level (the level limit's largest value).
+    pub deepest_level: u32,
+    /// The smallest and largest level of the dots on screen.
+    pub levels: Option<(u8, u8)>,
 }
 
 /// Buttons pressed in the panel that the app acts on.
@@ -227,6 +232,38 @@ fn sampling_section(ui: &mut egui::Ui, s: &mut Settings, info: &Info<'_>) {
         }
     });
     ui.checkbox(&mut s.resample_zoomed, "Resample the visible area when zoomed");
+    ui.horizontal(|ui| {
+        let mut limited = s.max_level.is_some();
+        ui.checkbox(&mut limited, "Level limit").on_hover_text(
+            "the deepest tiling level a dot may have: below it the density saturates, so the \
+             darkest areas (and deep zooms) get no denser",
+        );
+        match (limited, s.max_level) {
+            (true, None) => s.max_level = Some(DEFAULT_LEVEL_LIMIT),
+            (false, Some(_)) => s.max_level = None,
+            _ => {}
+        }
+        if let Some(level) = &mut s.max_level {
+            let deepest = info.deepest_level.max(1);
+            let label = ui.label("deepest level");
+            let value = ui.add(egui::DragValue::new(level).range(1..=deepest)).labelled_by(label.id);
+            value.on_hover_text(format!(
+                "level 1 to {deepest}{}",
+                info.levels.map_or(String::new(), |(a, b)| format!("; the dots now span levels {a}–{b}"))
+            ));
+        }
+    });
+    ui.horizontal(|ui| {
+        let label = ui.label("Zoom limit");
+        ui.add(
+            egui::DragValue::new(&mut s.max_zoom)
+                .range(MAX_ZOOM_RANGE.0..=MAX_ZOOM_RANGE.1)
+                .speed(16.0)
+                .suffix("×"),
+        )
+        .labelled_by(label.id)
+        .on_hover_text("how far the canvas zooms in, as a multiple of the whole image's view");
+    });
 }
 
 fn dots_section(ui: &mut egui::Ui, s: &mut Settings) {

@@ -79,6 +79,8 @@ pub struct SampleSpec {
     pub view: Option<ViewSpec>,
     /// Also sample the reference points (tile centroids, no table).
     pub reference: bool,
+    /// The deepest level a dot may have (None: no limit).
+    pub max_level: Option<u32>,
 }
 
 /// A zoomed view's resampling: the region and the scale.
@@ -207,7 +209,13 @@ impl Pipeline {
             }
             None => (Amount::Count(count_for(spec, domain)?), None),
         };
-        let request = Request { amount, region, threshold: Threshold::default(), seed: spec.seed };
+        let request = Request {
+            amount,
+            region,
+            threshold: Threshold::default(),
+            seed: spec.seed,
+            max_level: spec.max_level,
+        };
         stage("sampling");
         let start = Instant::now();
         let sampling = self.sampler.sample(&*density, &*table, &request).context("sampling")?;

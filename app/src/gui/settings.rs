@@ -53,6 +53,15 @@ pub const COUNT_RANGE: (usize, usize) = (100, 4_000_000);
 /// Range of the dots per mm² the window offers.
 pub const PER_MM2_RANGE: (f64, f64) = (0.01, 50.0);
 
+/// The range of the zoom limit the window offers (multiples of the fitted view).
+pub const MAX_ZOOM_RANGE: (f64, f64) = (2.0, 65_536.0);
+
+/// The zoom limit at first start.
+pub const DEFAULT_MAX_ZOOM: f64 = 4096.0;
+
+/// The level limit the window offers when it is switched on.
+pub const DEFAULT_LEVEL_LIMIT: u32 = 4;
+
 /// How dot radii are chosen (the GUI's face of `cli::stipple::dot_size::DotSize`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum SizeMode {
@@ -235,6 +244,10 @@ pub struct Settings {
     pub overlays: OverlaySettings,
     /// Resample the visible area when zoomed in.
     pub resample_zoomed: bool,
+    /// The deepest tiling level a dot may have (None: no limit; `Request::max_level`).
+    pub max_level: Option<u32>,
+    /// How far the canvas zooms in, as a multiple of the fitted view ([`MAX_ZOOM_RANGE`]).
+    pub max_zoom: f64,
     /// Export dialog.
     pub export: ExportSettings,
     /// The spectrum panel is open.
@@ -262,6 +275,8 @@ impl Default for Settings {
             dots: DotSettings::default(),
             overlays: OverlaySettings::default(),
             resample_zoomed: true,
+            max_level: None,
+            max_zoom: DEFAULT_MAX_ZOOM,
             export: ExportSettings::default(),
             spectrum_open: false,
             inspector_open: false,

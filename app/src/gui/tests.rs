@@ -145,6 +145,28 @@ fn tile_borders_toggle_draws_the_overlay() {
 }
 
 #[test]
+fn the_level_limit_caps_the_dots_levels() {
+    let mut h = harness(Settings { amount: AmountSetting::Count(20_000), ..quick() });
+    ready(&mut h);
+    let (n0, (_, deepest)) = (h.state().point_count(), h.state().shown_levels().unwrap());
+    assert!(deepest >= 2, "levels to cap ({deepest})");
+    h.get_by_label("Level limit").click();
+    h.step();
+    assert_eq!(h.state().settings.max_level, Some(super::settings::DEFAULT_LEVEL_LIMIT));
+    // One level less than the dots now reach: the darkest areas saturate.
+    let limit = u32::from(deepest) - 1;
+    h.state_mut().settings.max_level = Some(limit);
+    let g0 = h.state().points_generation();
+    wait_until(&mut h, "the capped stipples", |a| a.points_generation() > g0 && !a.is_busy());
+    let (_, capped) = h.state().shown_levels().unwrap();
+    assert!(u32::from(capped) <= limit, "dots at level {capped} below the limit {limit}");
+    assert!(h.state().point_count() < n0, "saturation gives fewer dots");
+    h.get_by_label("Level limit").click();
+    h.step();
+    assert_eq!(h.state().settings.max_level, None, "unchecked: no limit");
+}
+
+#[test]
 fn spectrum_panel_shows_p_low() {
     // A flat grey image: uniform density, where P_low measures the samples' blue-noise quality
     // (on a photograph the image's own structure is low-frequency power).

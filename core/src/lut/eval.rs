@@ -63,6 +63,7 @@ pub fn uniform_windows<O: OffsetTable + ?Sized>(
                 region: Some(Rect::square(min, w)?),
                 threshold: Threshold::ParentMean,
                 seed: s,
+                max_level: None,
             };
             let out = sampler.sample(&Procedural::Constant(1.0), table, &request)?;
             Ok(out

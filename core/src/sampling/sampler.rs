@@ -110,12 +110,23 @@ pub struct Request {
     pub threshold: Threshold,
     /// The seed choosing the root's shape ([`Root::from_seed`]).
     pub seed: u64,
+    /// The deepest level a sample may have (≥ 1; None: the tiling's deepest,
+    /// [`Sampler::deepest_level`]; a deeper limit is that one). A tile whose children would
+    /// have to descend past it emits them instead, so the density saturates at λ samples per
+    /// tile of the level above (counted in [`SampleStats::saturated`]).
+    pub max_level: Option<u32>,
 }
 
 impl Request {
-    /// About `count` samples of the whole domain, default rule, seed 1.
+    /// About `count` samples of the whole domain, default rule, seed 1, no level limit.
     pub fn count(count: usize) -> Request {
-        Request { amount: Amount::Count(count), region: None, threshold: Threshold::default(), seed: 1 }
+        Request {
+            amount: Amount::Count(count),
+            region: None,
+            threshold: Threshold::default(),
+            seed: 1,
+            max_level: None,
+        }
     }
 }
 
@@ -220,6 +231,9 @@ pub enum SampleError {
         /// Its integral over the region.
         integral: f64,
     },
+    /// A level limit of 0 (samples start at level 1).
+    #[error("level limit 0: samples are at level 1 or deeper (the root is level 0)")]
+    ZeroMaxLevel,
     /// The region does not meet the density's domain.
     #[error("the region [{x0}, {x1}] × [{y0}, {y1}] does not meet the density's domain")]
     OutsideDomain {
@@ -302,6 +316,8 @@ struct Ctx<'r, D: ?Sized, O: ?Sized> {
     scale: f64,
     /// Region margin for offsets: the table's largest offset, child-level units.
     max_offset: f64,
+    /// The deepest level of a sample: the request's limit within the tiling's.
+    deepest: u32,
 }
 
 impl<'a> Sampler<'a> {
@@ -342,6 +358,12 @@ impl<'a> Sampler<'a> {
     /// The library.
     pub fn library(&self) -> &'a RuleLibrary {
         self.library
+    }
+
+    /// The deepest level a sample can have (the library's lattice depth): the level limit
+    /// of a [`Request`] without one.
+    pub fn deepest_level(&self) -> u32 {
+        self.max_level
     }
 
     /// Samples `density` as `request` asks, offsets from `offsets`, into fresh buffers. A
@@ -402,6 +424,9 @@ impl<'a> Sampler<'a> {
         if let Amount::Scale(s) = request.amount {
             check_scale(s)?;
         }
+        if request.max_level == Some(0) {
+            return Err(SampleError::ZeroMaxLevel);
+        }
         if max <= 0.0 || mean <= 0.0 {
             return Ok(empty);
         }
@@ -461,6 +486,7 @@ impl<'a> Sampler<'a> {
             norm,
             scale,
             max_offset: offsets.max_offset(),
+            deepest: request.max_level.map_or(self.max_level, |l| l.min(self.max_level)),
         };
         let root = Root::from_seed(self.library, request.seed).tile();
         let mut tasks = Vec::new();
@@ -595,7 +621,8 @@ impl<'a> Sampler<'a> {
     }
 
     /// Whether `e` descends: its density bound reaches λ samples and level k + 2 exists
-    /// (a tile that would descend at the deepest level emits instead, counted as saturated).
+    /// (a tile that would descend past the deepest level of the request emits instead,
+    /// counted as saturated).
     #[inline]
     fn descends<D, O>(&self, ctx: &Ctx<'_, D, O>, e: &Entry, stats: &mut SampleStats) -> bool
     where
@@ -604,7 +631,7 @@ impl<'a> Sampler<'a> {
     {
         let k = e.tile.level as usize;
         let wants = e.bound * ctx.scale * self.levels[k].area >= self.lambda as f64;
-        if wants && k + 2 > self.max_level as usize {
+        if wants && k + 2 > ctx.deepest as usize {
             stats.saturated += 1;
             return false;
         }

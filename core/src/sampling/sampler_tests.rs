@@ -419,3 +419,25 @@ fn bad_requests_are_refused_with_their_value() {
     assert!(matches!(e, SampleError::NotFinite { .. }), "{e}");
     assert!(e.to_string().contains("not finite"));
 }
+
+#[test]
+fn a_level_limit_caps_the_levels_and_saturates_the_density() {
+    let s = sampler();
+    let offsets = CentroidOffsets::new(default_library());
+    let cam = image("camera.png");
+    let request = Request::count(100_000);
+    let free = s.sample(&cam, &offsets, &request).unwrap();
+    let deepest = free.samples.iter().map(|x| x.level).max().unwrap();
+    // The control: without a limit some samples are deeper than the limit below.
+    let limit = u32::from(deepest) - 1;
+    assert!(free.samples.iter().any(|x| u32::from(x.level) > limit));
+    let capped = s.sample(&cam, &offsets, &Request { max_level: Some(limit), ..request }).unwrap();
+    assert!(capped.samples.iter().all(|x| u32::from(x.level) <= limit), "a sample below level {limit}");
+    assert!(capped.summary.stats.saturated > 0, "the dark areas saturate");
+    assert!(capped.samples.len() < free.samples.len(), "saturated areas get fewer samples");
+    // A limit at or past the tiling's deepest level is no limit.
+    let past = Request { max_level: Some(s.deepest_level() + 5), ..request };
+    assert_eq!(s.sample(&cam, &offsets, &past).unwrap(), free);
+    let zero = Request { max_level: Some(0), ..request };
+    assert!(matches!(s.sample(&cam, &offsets, &zero), Err(SampleError::ZeroMaxLevel)));
+}

@@ -186,8 +186,13 @@ fn step_table_meets_the_step_targets_at_every_rank_range() {
 #[ignore = "a minute: 10⁶ points and their 2D spectrum"]
 fn a_million_blue_points_are_isotropic_and_have_no_2d_peak() {
     let sampler = Sampler::new(default_library()).expect("sampler");
-    let request =
-        Request { amount: Amount::Count(1_000_000), region: None, threshold: Threshold::default(), seed: 1 };
+    let request = Request {
+        amount: Amount::Count(1_000_000),
+        region: None,
+        threshold: Threshold::default(),
+        seed: 1,
+        max_level: None,
+    };
     let out = sampler.sample(&Procedural::Constant(1.0), &blue(), &request).expect("sampling");
     let points: Vec<DVec2> = out.samples.iter().map(|s| s.position).collect();
     let options = SpectrumOptions { method: spectrum::Method::Fast, ..SpectrumOptions::default() };

@@ -203,3 +203,32 @@ fn bad_density_inputs_are_refused_without_output() {
     let r = trihex(&["sample", "-n", "1000", "--density-fn", "ramp", "-o", "/nonexistent-dir/x.csv"]);
     assert_refused(&r, "unwritable output");
 }
+
+/// `--max-level L`: no sample deeper than L, and the darkest areas saturate (fewer points
+/// than asked for); the control without a limit has deeper samples. L = 0 is refused.
+#[test]
+fn a_level_limit_caps_the_level_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let camera = trihex_tests::workspace_root().join("resources/images/camera.png");
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec!["sample", "-n", "20000", "--density", camera.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["-o", out.to_str().unwrap()]);
+        let o = trihex(&args);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let text = std::fs::read_to_string(&out).unwrap();
+        text.lines().skip(1).map(|l| l.split(',').nth(3).unwrap().parse::<u32>().unwrap()).collect::<Vec<_>>()
+    };
+    let free = run("free.csv", &[]);
+    let deepest = *free.iter().max().unwrap();
+    let limit = (deepest - 1).to_string();
+    let capped = run("capped.csv", &["--max-level", &limit]);
+    assert!(free.iter().any(|&l| l >= deepest), "the control has level-{deepest} samples");
+    assert!(capped.iter().all(|&l| l < deepest), "a sample below the limit {limit}");
+    assert!(capped.len() < free.len(), "{} capped against {} free", capped.len(), free.len());
+    let out = dir.path().join("zero.csv");
+    let o = trihex(&["sample", "-n", "100", "--max-level", "0", "-o", out.to_str().unwrap()]);
+    assert_refused(&o, "--max-level 0");
+    assert!(!out.exists());
+}

@@ -154,7 +154,7 @@ impl<'a, D: Density + ?Sized> Case<'a, D> {
     pub fn new(method: Method, target: &'a Target<'a, D>, n: usize) -> Option<Case<'a, D>> {
         let state = match (method.threshold(), target.grid) {
             (Some(threshold), _) => State::Tile(
-                Request { amount: Amount::Count(n), region: None, threshold, seed: SEED },
+                Request { amount: Amount::Count(n), region: None, threshold, seed: SEED, max_level: None },
                 SampleBuffers::default(),
             ),
             (None, Some(grid)) => {
