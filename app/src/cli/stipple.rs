@@ -7,6 +7,7 @@
 //! written; if one of them fails, those already written are removed, so a failed run leaves
 //! no file behind.
 
+pub(crate) mod borders;
 pub(crate) mod dot_size;
 
 use std::path::{Path, PathBuf};
@@ -114,6 +115,11 @@ pub struct Args {
     /// denser, and the dot count falls short of --count there.
     #[arg(long, value_name = "L", value_parser = clap::value_parser!(u32).range(1..))]
     max_level: Option<u32>,
+    /// Also draw the borders of the level-K tiles the dots came from (same tiling and seed),
+    /// thin red outlines in an SVG layer `% tile borders (level K)` above the stipples, which
+    /// plotter tools skip (not in the PNG or CSV). At most 200000 tiles over the image.
+    #[arg(long = "tile-borders", value_name = "K")]
+    tile_borders: Option<u32>,
 }
 
 /// The image to stipple and how messages name it.
@@ -201,6 +207,9 @@ pub fn run(args: &Args) -> Result<()> {
     let lib = args.tiling.library()?;
     let lut = lut_args::chosen(args.lut.as_deref(), lib);
     let offsets = lut_args::resolve(&lut, lib)?;
+    if let Some(k) = args.tile_borders {
+        lib.subdivision().check_level(k).with_context(|| format!("--tile-borders {k}"))?;
+    }
     let mut outputs = Outputs::check(files)?;
 
     // 2. The image and its sampling.
@@ -229,8 +238,22 @@ pub fn run(args: &Args) -> Result<()> {
     // 3. The files.
     let style = if args.plotter { DotStyle::Plotter { sides: PLOTTER_SIDES } } else { DotStyle::Circle };
     let metadata = metadata(args, &lut, &source, &mapping, &sampling, &request, &page, &size_text)?;
-    let svg_options =
-        SvgOptions { page, domain, style, colour: "black".to_string(), pen_mm: args.pen_mm, metadata };
+    let borders = match args.tile_borders {
+        Some(k) => Some(
+            borders::border_layer(lib, args.seed, k, domain)
+                .with_context(|| format!("--tile-borders {k}"))?,
+        ),
+        None => None,
+    };
+    let svg_options = SvgOptions {
+        page,
+        domain,
+        style,
+        colour: "black".to_string(),
+        pen_mm: args.pen_mm,
+        metadata,
+        borders,
+    };
     let report = outputs.write("-o", |p| Ok(write_svg(p, &points, &path_radii, &svg_options)?))?;
     let mut png_size = None;
     if outputs.path("--png").is_some() {
@@ -257,6 +280,10 @@ pub fn run(args: &Args) -> Result<()> {
         format!("pen-up {:.1} mm (input order {:.1} mm)", report.pen_up_mm, report.pen_up_input_order_mm)
     } else {
         format!("travel {:.1} mm in input order", report.pen_up_input_order_mm)
+    };
+    let travel = match args.tile_borders {
+        Some(k) => format!("{travel}, {} level-{k} tile borders", report.borders),
+        None => travel,
     };
     if points.is_empty() {
         eprintln!(
@@ -302,6 +329,11 @@ fn metadata(
         ("mapping", serde_json::to_string(mapping)?),
         ("seed", args.seed.to_string()),
         ("max level", args.max_level.map_or_else(|| "none".to_string(), |l| l.to_string())),
+        (
+            "tile borders",
+            args.tile_borders
+                .map_or_else(|| "none".to_string(), |k| format!("level {k}, layer % (not plotted)")),
+        ),
         (
             "tiling",
             format!(

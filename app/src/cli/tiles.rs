@@ -24,6 +24,7 @@ use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 use trihex::DVec2;
 use trihex::lattice::{Cell, LevelFrame};
+use trihex::tiling::outline::{boundary3, corner3};
 use trihex::tiling::traverse::{HEX_CIRCUMRADIUS, ROOT_SIDE, tiles_per_unit_square, unit_from_level0};
 use trihex::tiling::{Levels, Query, Rect, Root, RuleLibrary, Tile, Traverser, library};
 
@@ -238,13 +239,6 @@ fn hsl_to_rgb(h: f64, s: f64, l: f64) -> (u8, u8, u8) {
     (to8(r), to8(g), to8(b))
 }
 
-/// Corner j of cell c (between neighbours j and j + 1, counter-clockwise from the (1, 0)
-/// direction) as an exact point of the one-third lattice: 3c + N_j + N_{j+1}.
-fn corner3(c: Cell, j: usize) -> Cell {
-    let n = Cell::NEIGHBOR_OFFSETS;
-    Cell::new(3 * c.q() + n[j % 6].q() + n[(j + 1) % 6].q(), 3 * c.r() + n[j % 6].r() + n[(j + 1) % 6].r())
-}
-
 /// The drawing of the module docs.
 fn draw_svg(traverser: &mut Traverser<'_>, args: &Args, window: Window) -> Result<String> {
     let lib: &RuleLibrary = traverser.library();
@@ -273,35 +267,20 @@ fn draw_svg(traverser: &mut Traverser<'_>, args: &Args, window: Window) -> Resul
             return;
         }
         drawn += 1;
-        // Boundary edges, counter-clockwise: the edge facing neighbour j of hex c runs from
-        // corner j − 1 to corner j.
-        let mut edges: Vec<(Cell, Cell)> = Vec::with_capacity(6 * hexes.len());
+        // The cells' shared edges, thin; then the tile's boundary loop.
         for &c in &hexes {
             for (j, &n) in Cell::NEIGHBOR_OFFSETS.iter().enumerate() {
-                let (a, b) = (corner3(c, j + 5), corner3(c, j));
-                if !hexes.contains(&(c + n)) {
-                    edges.push((a, b));
-                } else if c < c + n {
-                    let ((x0, y0), (x1, y1)) = (to_svg(a), to_svg(b));
+                if hexes.contains(&(c + n)) && c < c + n {
+                    let ((x0, y0), (x1, y1)) = (to_svg(corner3(c, j + 5)), to_svg(corner3(c, j)));
                     let _ = write!(cells, "M{x0:.decimals$} {y0:.decimals$}L{x1:.decimals$} {y1:.decimals$}");
                 }
             }
         }
-        // Chain the boundary into one loop (polyhexes of m ≤ 4 cells have no holes).
         let _ =
             write!(tiles, "<path fill=\"{}\" d=\"", fill(args.color, v.tile.shape.index(), v.rank, lambda));
-        let start = edges[0].0;
-        let mut at = start;
-        let mut first = true;
-        for _ in 0..edges.len() {
-            let Some(&(_, next)) = edges.iter().find(|e| e.0 == at) else { break };
-            let (x, y) = to_svg(at);
-            let _ = write!(tiles, "{}{x:.decimals$} {y:.decimals$}", if first { "M" } else { "L" });
-            first = false;
-            at = next;
-            if at == start {
-                break;
-            }
+        for (i, p3) in boundary3(&hexes).into_iter().enumerate() {
+            let (x, y) = to_svg(p3);
+            let _ = write!(tiles, "{}{x:.decimals$} {y:.decimals$}", if i == 0 { "M" } else { "L" });
         }
         tiles.push_str("Z\"/>\n");
     })?;

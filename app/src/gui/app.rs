@@ -336,6 +336,17 @@ impl TrihexApp {
                 return;
             }
         };
+        let borders = if e.tile_borders && e.format == super::settings::ExportFormat::Svg {
+            match super::pipeline::tiling_library() {
+                Ok(lib) => Some((lib, self.settings.seed, e.border_level)),
+                Err(err) => {
+                    self.message = Some(Message { text: crate::cli::one_line(&err), error: true });
+                    return;
+                }
+            }
+        } else {
+            None
+        };
         let [r, g, b] = self.settings.dots.colour;
         let s = &self.settings;
         let metadata = vec![
@@ -361,6 +372,7 @@ impl TrihexApp {
             dpi: e.dpi,
             colour: format!("#{r:02x}{g:02x}{b:02x}"),
             metadata,
+            borders,
         };
         self.export_job = Some(self.worker.submit(Job::Export(Box::new(job))));
     }

@@ -15,9 +15,11 @@ use trihex::export::{
 };
 use trihex::points::Domain;
 use trihex::sampling::Sampling;
+use trihex::tiling::RuleLibrary;
 
 use super::settings::{ExportFormat, ExportSettings, PageOrientation};
 use super::worker::{JobId, Shared};
+use crate::cli::stipple::borders::border_layer;
 use crate::cli::stipple::dot_size::DotSize;
 use crate::cli::stipple::{PLOTTER_SIDES, path_and_ink_radii};
 
@@ -47,6 +49,8 @@ pub struct ExportJob {
     pub colour: String,
     /// The generator's parameters for the SVG's metadata comment.
     pub metadata: Vec<(String, String)>,
+    /// SVG: the tile borders of this level of the sampled tree (library, seed, level).
+    pub borders: Option<(&'static RuleLibrary, u64, u32)>,
 }
 
 /// Runs `job` for the worker: `Ok(Some(message))` when written, `Ok(None)` when cancelled.
@@ -72,23 +76,44 @@ pub fn run_export(job: &ExportJob, id: JobId, shared: &Shared) -> Result<Option<
                 Some(_) => DotStyle::Plotter { sides: PLOTTER_SIDES },
                 None => DotStyle::Circle,
             };
+            let borders = match job.borders {
+                Some((library, seed, level)) => {
+                    shared.set_progress(id, &format!("tracing level-{level} tile borders"), Some(0.1));
+                    let layer = border_layer(library, seed, level, job.domain)
+                        .with_context(|| format!("export to {}: tile borders", job.path.display()))?;
+                    Some(layer)
+                }
+                None => None,
+            };
+            if shared.is_cancelled(id) {
+                return Ok(None);
+            }
+            let mut metadata = job.metadata.clone();
+            if let Some((_, _, level)) = job.borders {
+                metadata.push(("tile borders".to_string(), format!("level {level}, layer % (not plotted)")));
+            }
             let options = SvgOptions {
                 page: job.page,
                 domain: job.domain,
                 style,
                 colour: job.colour.clone(),
                 pen_mm: job.pen_mm.unwrap_or(0.3),
-                metadata: job.metadata.clone(),
+                metadata,
+                borders,
             };
             let report = write_svg(&tmp, &job.points, &path_radii, &options)
                 .with_context(|| format!("export to {}", job.path.display()))?;
-            match job.pen_mm {
+            let mut text = match job.pen_mm {
                 Some(_) => format!(
                     "{} dots, pen-up {:.1} mm (input order {:.1} mm)",
                     report.dots, report.pen_up_mm, report.pen_up_input_order_mm
                 ),
                 None => format!("{} dots", report.dots),
+            };
+            if options.borders.is_some() {
+                text.push_str(&format!(", {} tile borders", report.borders));
             }
+            text
         }
         ExportFormat::Png => {
             let options = PngOptions { page: job.page, domain: job.domain, dpi: job.dpi };
@@ -175,6 +200,17 @@ pub fn dialog_ui(ui: &mut egui::Ui, e: &mut ExportSettings, dialogs: bool) -> bo
                         .speed(0.01)
                         .prefix("pen ")
                         .suffix(" mm"),
+                );
+            });
+            ui.end_row();
+
+            ui.label("Tile borders");
+            ui.horizontal(|ui| {
+                ui.checkbox(&mut e.tile_borders, "in a % layer")
+                    .on_hover_text("outlines of the tiles the dots came from; plotter tools skip % layers");
+                ui.add_enabled(
+                    e.tile_borders,
+                    egui::DragValue::new(&mut e.border_level).range(0..=6).prefix("level "),
                 );
             });
             ui.end_row();

@@ -169,6 +169,10 @@ pub struct ExportSettings {
     pub path: String,
     /// Which file kind the dialog writes.
     pub format: ExportFormat,
+    /// SVG: also the tile borders, in a `%` layer plotter tools skip.
+    pub tile_borders: bool,
+    /// The level whose tile borders the SVG draws (0: the root).
+    pub border_level: u32,
 }
 
 /// The file kinds of the export dialog.
@@ -204,6 +208,8 @@ impl Default for ExportSettings {
             dpi: 300.0,
             path: "stipples.svg".to_string(),
             format: ExportFormat::Svg,
+            tile_borders: false,
+            border_level: 2,
         }
     }
 }

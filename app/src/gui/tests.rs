@@ -14,12 +14,13 @@ use super::settings::{AmountSetting, ImageSource, Settings};
 /// Longest wait for the worker (debug builds sample slowly).
 const TIMEOUT: Duration = Duration::from_secs(180);
 
-/// The app in a harness. kittest's automatic accessibility check (every input widget has a
+/// The app in a harness, tall enough for the whole side panel (kittest clicks where the
+/// accessibility tree puts a widget, which does not follow the panel's scrolling). kittest's automatic accessibility check (every input widget has a
 /// name) runs when the first frames settle, which for this app depends on how fast the first
 /// sampling arrives; the tests call [`Harness::check_accessibility`] at fixed points instead.
 fn harness(settings: Settings) -> Harness<'static, TrihexApp> {
     Harness::builder()
-        .with_size([1280.0, 820.0])
+        .with_size([1280.0, 1100.0])
         .with_accessibility_check(false)
         .build_eframe(move |cc| TrihexApp::with_settings(&cc.egui_ctx, settings, false))
 }
@@ -218,9 +219,25 @@ fn exports_an_svg_page() {
     );
     let circles = svg.matches("<circle").count();
     assert_eq!(circles, h.state().point_count(), "one circle per dot");
+    assert!(!svg.contains("inkscape:label=\"%"), "no tile-border layer unless asked");
     // No temporary file is left beside it.
     let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names.len(), 1, "{names:?}");
+    // Again with the tile borders of level 2, in a layer plotter tools skip.
+    let bordered = dir.path().join("borders.svg");
+    h.get_by_label("in a % layer").click();
+    h.step();
+    assert!(h.state().settings.export.tile_borders);
+    type_into(&mut h, "Export path", &bordered.display().to_string());
+    h.get_by_label("Write file").click();
+    wait_until(&mut h, "the bordered export", |a| {
+        a.message.as_ref().is_some_and(|m| m.text.starts_with("wrote") && m.text.contains("tile borders"))
+    });
+    let svg = std::fs::read_to_string(&bordered).expect("the bordered SVG exists");
+    let layer = svg.find("inkscape:label=\"% tile borders (level 2)\"").expect("the % layer");
+    assert!(layer > svg.find("1 stipples").unwrap(), "borders above the stipples");
+    assert!(svg[layer..].matches("<path").count() >= 10, "level-2 outlines over the image");
+    assert_eq!(svg.matches("<circle").count(), circles, "the same dots");
 }
 
 #[test]

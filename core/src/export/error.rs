@@ -48,6 +48,16 @@ pub enum ExportError {
         /// radius (mm).
         r: f64,
     },
+    /// A tile-border corner that is not finite.
+    #[error("tile border {index} has a corner at ({x}, {y}) that is not finite")]
+    BadBorder {
+        /// The border's index.
+        index: usize,
+        /// x (domain units).
+        x: f64,
+        /// y (domain units).
+        y: f64,
+    },
     /// Writing failed.
     #[error(transparent)]
     Io(#[from] std::io::Error),

@@ -18,4 +18,4 @@ pub use error::ExportError;
 pub use order::{plotter_order, travel};
 pub use page::{Page, PageFit};
 pub use png::{PngOptions, PngReport, render_png, write_png};
-pub use svg::{DotStyle, SvgOptions, SvgReport, write_svg};
+pub use svg::{BorderLayer, DotStyle, SvgOptions, SvgReport, write_svg};

@@ -3,7 +3,9 @@
 //! - Physical size: `width`/`height` in mm and a `viewBox` in mm (1 user unit = 1 mm); the
 //!   domain (y up) is fitted, centred and uniformly scaled, inside the page minus margins
 //!   (SVG y down).
-//! - One Inkscape layer `1 stipples` with the style on the group and one element per dot.
+//! - One Inkscape layer `1 stipples` with the style on the group and one element per dot;
+//!   tile borders, if given, in a second layer `% tile borders …` (plotter tools skip layers
+//!   whose label starts with `%`), one closed path per tile, clipped to the domain's area.
 //! - Screen/print: `<circle>`; plotter mode: each dot a closed polyline path (a small
 //!   polygon of the dot's radius, never a single-point path), in a short pen-up order
 //!   ([`super::order::plotter_order`]).
@@ -48,6 +50,22 @@ pub struct SvgOptions {
     pub pen_mm: f64,
     /// Lines of the metadata comment (`key: value`), e.g. the generator's parameters.
     pub metadata: Vec<(String, String)>,
+    /// Tile borders to draw in a `%` layer above the stipples, or none.
+    pub borders: Option<BorderLayer>,
+}
+
+/// Closed outlines (tile borders) for a layer plotter tools skip.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BorderLayer {
+    /// What follows `% ` in the layer's label, e.g. `tile borders (level 3)`.
+    pub label: String,
+    /// The outlines, each a closed loop of corners in domain units (y up); loops of fewer than
+    /// two corners are skipped.
+    pub loops: Vec<Vec<DVec2>>,
+    /// Stroke colour (any SVG colour).
+    pub colour: String,
+    /// Stroke width (mm, in (0, 50]).
+    pub stroke_mm: f64,
 }
 
 /// What [`write_svg`] wrote.
@@ -61,6 +79,8 @@ pub struct SvgReport {
     pub pen_up_input_order_mm: f64,
     /// Scale: mm per domain unit.
     pub mm_per_unit: f64,
+    /// Tile borders written (0 without a border layer).
+    pub borders: usize,
 }
 
 /// Escapes text for an XML comment (no `--`).
@@ -85,6 +105,9 @@ pub fn write_svg(
         });
     }
     check_dots(points, radii_mm)?;
+    if let Some(b) = &options.borders {
+        check_borders(b)?;
+    }
     let n = points.len().min(radii_mm.len());
     let fit = PageFit::new(options.domain, &options.page)?;
     let page_pts: Vec<DVec2> = points[..n].iter().map(|&p| fit.page_from_domain(p)).collect();
@@ -141,14 +164,72 @@ pub fn write_svg(
             }
         }
     }
-    let _ = writeln!(s, "</g>\n</svg>");
+    let _ = writeln!(s, "</g>");
+    let borders = match &options.borders {
+        Some(b) => write_borders(&mut s, b, &fit, options.domain),
+        None => 0,
+    };
+    let _ = writeln!(s, "</svg>");
     write_atomically(path, |f| f.write_all(s.as_bytes()))?;
     Ok(SvgReport {
         dots: n,
         pen_up_mm: travel(&page_pts, &order),
         pen_up_input_order_mm: travel(&page_pts, &input),
         mm_per_unit: fit.mm_per_unit(),
+        borders,
     })
+}
+
+/// Refuses a border layer with a non-finite corner or an unusable stroke width.
+fn check_borders(b: &BorderLayer) -> Result<(), ExportError> {
+    if !(b.stroke_mm.is_finite() && b.stroke_mm > 0.0 && b.stroke_mm <= 50.0) {
+        return Err(ExportError::BadSize {
+            what: "border width",
+            value: b.stroke_mm,
+            why: "must be in (0, 50]",
+        });
+    }
+    for (index, l) in b.loops.iter().enumerate() {
+        if let Some(p) = l.iter().find(|p| !p.is_finite()) {
+            return Err(ExportError::BadBorder { index, x: p.x, y: p.y });
+        }
+    }
+    Ok(())
+}
+
+/// Appends the `%` layer of `b` (module docs), clipped to the domain's rectangle on the page;
+/// returns the paths written.
+fn write_borders(s: &mut String, b: &BorderLayer, fit: &PageFit, domain: Domain) -> usize {
+    let (a, c) = (
+        fit.page_from_domain(DVec2::new(0.0, domain.height)),
+        fit.page_from_domain(DVec2::new(domain.width, 0.0)),
+    );
+    let _ = writeln!(
+        s,
+        r#"<defs><clipPath id="trihex-domain"><rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}"/></clipPath></defs>"#,
+        a.x,
+        a.y,
+        c.x - a.x,
+        c.y - a.y
+    );
+    let label = comment_safe(&b.label).replace('"', "");
+    let colour = comment_safe(&b.colour).replace('"', "");
+    let _ = writeln!(
+        s,
+        r#"<g inkscape:groupmode="layer" inkscape:label="% {label}" clip-path="url(#trihex-domain)" fill="none" stroke="{colour}" stroke-width="{:.2}" stroke-linejoin="round">"#,
+        b.stroke_mm
+    );
+    let mut written = 0;
+    for l in b.loops.iter().filter(|l| l.len() >= 2) {
+        for (i, &p) in l.iter().enumerate() {
+            let q = fit.page_from_domain(p);
+            let _ = write!(s, "{}{:.2},{:.2}", if i == 0 { r#"<path d="M"# } else { "L" }, q.x, q.y);
+        }
+        let _ = writeln!(s, r#"Z"/>"#);
+        written += 1;
+    }
+    let _ = writeln!(s, "</g>");
+    written
 }
 
 #[cfg(test)]
@@ -165,6 +246,7 @@ mod tests {
             colour: "black".into(),
             pen_mm: 0.3,
             metadata: vec![("seed".into(), "1 -- <x>".into())],
+            borders: None,
         }
     }
 
@@ -214,6 +296,53 @@ mod tests {
         let first = svg.split("<path d=\"").nth(1).unwrap();
         assert_eq!(first.split('"').next().unwrap().matches('L').count(), 7);
         assert!(report.pen_up_mm < 0.15 * report.pen_up_input_order_mm, "{report:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn tile_borders_go_to_a_percent_layer_after_the_stipples() {
+        let dir = std::env::temp_dir().join(format!("trihex-svgb-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (p, r) = dots(50);
+        let square = |x: f64| vec![DVec2::new(x, 0.1), DVec2::new(x + 0.1, 0.1), DVec2::new(x + 0.1, 0.2)];
+        let mut o = options(DotStyle::Plotter { sides: 8 });
+        o.borders = Some(BorderLayer {
+            label: "tile borders (level 2)".into(),
+            loops: vec![square(0.1), square(0.5), vec![DVec2::ZERO]],
+            colour: "#c03030".into(),
+            stroke_mm: 0.1,
+        });
+        let path = dir.join("b.svg");
+        let report = write_svg(&path, &p, &r, &o).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(report.borders, 2, "the one-corner loop is skipped");
+        let stipples = svg.find(r#"inkscape:label="1 stipples""#).unwrap();
+        let layer = svg.find(r#"inkscape:label="% tile borders (level 2)""#).expect("the % layer");
+        assert!(layer > stipples, "borders above the stipples");
+        // The plotter's layer holds the 50 dots only; the borders' layer their 2 paths.
+        let (dots_part, border_part) = svg.split_at(layer);
+        assert_eq!(dots_part.matches("<path ").count(), 50);
+        assert_eq!(border_part.matches("<path ").count(), 2);
+        assert!(border_part.contains(r#"clip-path="url(#trihex-domain)""#));
+        // (0.1, 0.1) in the 1 × 2/3 domain: 10 + 19 mm right, 10 + (2/3 − 0.1)·190 mm down,
+        // centred on the A4 page (domain height 126.67 mm in 277 mm of room).
+        let y = 10.0 + (277.0 - 190.0 * 2.0 / 3.0) / 2.0 + (2.0 / 3.0 - 0.1) * 190.0;
+        assert!(border_part.contains(&format!("M29.00,{y:.2}")), "{border_part}");
+        // The control: the same page without borders has no % layer.
+        o.borders = None;
+        write_svg(&path, &p, &r, &o).unwrap();
+        let plain = std::fs::read_to_string(&path).unwrap();
+        assert!(!plain.contains("inkscape:label=\"%"));
+        // A non-finite corner is refused and nothing is written.
+        o.borders = Some(BorderLayer {
+            label: "x".into(),
+            loops: vec![square(0.1), vec![DVec2::new(f64::NAN, 0.0)]],
+            colour: "red".into(),
+            stroke_mm: 0.1,
+        });
+        let e = write_svg(&dir.join("nan.svg"), &p, &r, &o);
+        assert!(matches!(e, Err(ExportError::BadBorder { index: 1, .. })), "{e:?}");
+        assert!(!dir.join("nan.svg").exists());
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -20,6 +20,7 @@
 //! - [`library_file`]: the versioned, checksummed binary format of a rule library.
 //! - [`shipped`]: the libraries the rest of trihex uses, one per (λ, m, regular) key, loaded
 //!   from the files embedded from `resources/rules` (generated for keys not shipped).
+//! - [`outline`]: the boundary polygons of the tiles of a level meeting a region.
 //! - [`traverse`]: the root, the sampling square, depth-first traversal with culling, and
 //!   uniform centroid sampling.
 
@@ -27,6 +28,7 @@ pub mod border;
 pub mod collar;
 pub mod hextile;
 pub mod library_file;
+pub mod outline;
 pub mod partition;
 pub mod polyhex;
 pub mod ranks;

@@ -407,6 +407,87 @@ fn png_and_csv_follow_the_page() {
     }
 }
 
+/// The area centroid of a closed polygon.
+fn polygon_centroid(p: &[(f64, f64)]) -> (f64, f64) {
+    let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
+    for i in 0..p.len() {
+        let ((x0, y0), (x1, y1)) = (p[i], p[(i + 1) % p.len()]);
+        let cross = x0 * y1 - x1 * y0;
+        a += cross;
+        cx += (x0 + x1) * cross;
+        cy += (y0 + y1) * cross;
+    }
+    (cx / (3.0 * a), cy / (3.0 * a))
+}
+
+#[test]
+fn tile_borders_go_to_a_percent_layer_around_the_dots_tiles() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    let grey = write_image(&p("grey.png"), |_, _| 128);
+    let csv = p("g.csv");
+    // Without a table every dot is the centroid of its tile: the level-K borders must
+    // surround the level-K dots, each the area centroid of one outline.
+    let borders = |level: &str| {
+        let out = p(&format!("g{level}.svg"));
+        let o = stipple(
+            &grey,
+            &out,
+            &["-n", "500", "--lut", "none", "--tile-borders", level, "--csv", csv.to_str().unwrap()],
+        );
+        let line = ok(&o, "tile borders");
+        let elements = read_svg(&out);
+        let layers: Vec<(usize, &Element)> = elements
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.attr("inkscape:groupmode") == Some("layer"))
+            .collect();
+        assert_eq!(layers.len(), 2, "the stipples and the borders");
+        assert_eq!(layers[0].1.attr("inkscape:label"), Some("1 stipples"));
+        let label = format!("% tile borders (level {level})");
+        assert_eq!(layers[1].1.attr("inkscape:label"), Some(label.as_str()));
+        assert_eq!(layers[1].1.attr("fill"), Some("none"));
+        assert!(layers[1].1.attr("clip-path").is_some());
+        let outlines: Vec<Vec<(f64, f64)>> = elements[layers[1].0..]
+            .iter()
+            .filter(|e| e.name == "path")
+            .map(|e| {
+                let (points, closed) = path_points(e.attr("d").unwrap());
+                assert!(closed && points.len() >= 6, "{e:?}");
+                points
+            })
+            .collect();
+        assert!(line.contains(&format!("{} level-{level} tile borders", outlines.len())), "{line}");
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.contains(&format!("tile borders: level {level}")), "metadata");
+        outlines.iter().map(|o| polygon_centroid(o)).collect::<Vec<_>>()
+    };
+    let centroids3 = borders("3");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let dots: Vec<(f64, f64, u32)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            (v[0], v[1], v[3] as u32)
+        })
+        .collect();
+    let level3: Vec<(f64, f64)> = dots.iter().filter(|d| d.2 == 3).map(|d| (d.0, d.1)).collect();
+    assert!(level3.len() >= 400, "{} of {} dots at level 3", level3.len(), dots.len());
+    // Coordinates have 0.01 mm: an outline's centroid is within 0.02 mm of its tile's dot.
+    let on_a_centroid = |centroids: &[(f64, f64)]| {
+        level3.iter().filter(|d| centroids.iter().any(|c| (c.0 - d.0).hypot(c.1 - d.1) < 0.02)).count()
+    };
+    assert_eq!(on_a_centroid(&centroids3), level3.len(), "every level-3 dot is a level-3 tile's centroid");
+    // The control: level-2 outlines are not around the level-3 dots.
+    let centroids2 = borders("2");
+    assert!(
+        on_a_centroid(&centroids2) < level3.len() / 10,
+        "level-2 outlines match {}",
+        on_a_centroid(&centroids2)
+    );
+}
+
 #[test]
 fn an_all_white_image_gives_an_empty_layer() {
     let dir = tempfile::tempdir().unwrap();
@@ -503,6 +584,20 @@ fn bad_inputs_are_refused_and_leave_no_file() {
             vec!["-n", "100", "--plotter", "--pen-mm", "9"],
             out.clone(),
             "--pen-mm",
+        ),
+        (
+            "--tile-borders 6",
+            good.clone(),
+            vec!["-n", "100", "--tile-borders", "6"],
+            out.clone(),
+            "more than 200000",
+        ),
+        (
+            "--tile-borders 99",
+            good.clone(),
+            vec!["-n", "100", "--tile-borders", "99"],
+            out.clone(),
+            "--tile-borders 99",
         ),
     ];
     for (what, image, extra, output, needle) in cases {
