@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use trihex::lut::{BakeError, BakeParams, KeyDesign, LutMeta, Objective, bake, write_lut};
+use trihex::lut::{BakeError, BakeParams, KeyDesign, Objective, bake, bake_meta, write_lut};
 use trihex::optimize::Target;
 
 use super::outputs::Outputs;
@@ -92,13 +92,7 @@ pub fn run(args: &Args) -> Result<()> {
     let lib = args.tiling.library()?;
     let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
     let objective = Objective::for_target(&target);
-    let meta = LutMeta {
-        target: target.to_text(),
-        optimizer: objective.describe(),
-        params: format!("{} key={}", params.describe(), design.name()),
-        seed: args.seed,
-        version: env!("CARGO_PKG_VERSION").to_string(),
-    };
+    let meta = bake_meta(&target, &objective, &params, design, env!("CARGO_PKG_VERSION"));
 
     // 2. The bake, cancellable with Ctrl-C.
     CANCEL.store(false, Ordering::SeqCst);

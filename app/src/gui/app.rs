@@ -23,6 +23,7 @@ use super::status;
 use super::worker::{Job, JobId, Reply, Worker};
 use crate::cli::lut_args;
 use crate::cli::stipple::dot_size::DotSize;
+use crate::views::bake_window::BakeWindow;
 use crate::views::spectrum_panel::{SpectrumInput, SpectrumPanel};
 use crate::views::tile_inspector::TileInspector;
 use crate::views::tile_overlay::{ColourBy, OverlayInput, ScreenFromDomain, TileOverlay};
@@ -82,6 +83,10 @@ pub struct TrihexApp {
     radii: Radii,
     spectrum: SpectrumPanel,
     inspector: TileInspector,
+    /// The bake window's state and its running bake (its own thread).
+    bake: BakeWindow,
+    /// Whether the bake window is shown.
+    bake_open: bool,
     overlay: TileOverlay,
     overlay_status: String,
     /// Native file dialogs are offered (off in tests).
@@ -128,6 +133,8 @@ impl TrihexApp {
             radii: Radii::default(),
             spectrum: SpectrumPanel::new(),
             inspector: TileInspector::new(),
+            bake: BakeWindow::new(),
+            bake_open: false,
             overlay: TileOverlay::new(),
             overlay_status: String::new(),
             dialogs,
@@ -540,6 +547,8 @@ impl TrihexApp {
             ui.separator();
             ui.toggle_value(&mut self.settings.spectrum_open, "Spectrum");
             ui.toggle_value(&mut self.settings.inspector_open, "Tile inspector");
+            let bake = if self.bake.is_running() { "Bake table (baking…)" } else { "Bake table" };
+            ui.toggle_value(&mut self.bake_open, bake);
         });
     }
 }
@@ -624,6 +633,21 @@ impl eframe::App for TrihexApp {
                 },
             );
             self.settings.inspector_open = open;
+        }
+
+        if self.bake_open {
+            let mut open = true;
+            match tiling_library() {
+                Ok(library) => {
+                    let (bake, table, dialogs) = (&mut self.bake, &mut self.settings.table, self.dialogs);
+                    egui::Window::new("Bake an offset table")
+                        .open(&mut open)
+                        .resizable(false)
+                        .show(&ctx, |ui| bake.ui(ui, library, table, dialogs));
+                }
+                Err(e) => self.message = Some(Message { text: crate::cli::one_line(&e), error: true }),
+            }
+            self.bake_open = open;
         }
 
         if self.export_open {

@@ -146,6 +146,16 @@ fn tile_borders_toggle_draws_the_overlay() {
 }
 
 #[test]
+fn the_bake_window_opens_from_the_menu_bar() {
+    let mut h = harness(quick());
+    ready(&mut h);
+    assert!(h.query_by_label("Table file").is_none(), "closed at first");
+    h.get_by_label("Bake table").click();
+    h.run_steps(3);
+    assert!(h.query_by_label("Table file").is_some() && h.query_by_label("Bake").is_some());
+}
+
+#[test]
 fn the_level_limit_caps_the_dots_levels() {
     let mut h = harness(Settings { amount: AmountSetting::Count(20_000), ..quick() });
     ready(&mut h);

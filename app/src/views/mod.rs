@@ -33,6 +33,7 @@
 //! ```
 //!
 //! Modules, one concept each:
+//! - [`bake_window`]: baking an offset table in the background, with progress and Cancel.
 //! - [`job`]: one background computation at a time, keyed by its inputs.
 //! - [`spectrum_panel`]: the spectrum of the points of a window, with target and references.
 //! - [`spectrum_image`]: the 2D periodogram as a colour image.
@@ -40,6 +41,7 @@
 //! - [`tile_inspector`]: the (λ, m, regular) parameter study: shapes and centroid spectrum.
 //! - [`tile_overlay`]: tile borders at a level over the canvas, as one cached mesh.
 
+pub mod bake_window;
 pub mod job;
 pub mod spectrum_image;
 pub mod spectrum_panel;

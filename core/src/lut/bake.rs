@@ -151,6 +151,25 @@ pub struct Progress {
     pub total: u64,
 }
 
+/// The metadata a bake of `target` records: the target's text, the objective, the parameters
+/// with the key design, the seed and the trihex `version` — the same for every front end
+/// (`trihex bake`, the app's bake window), so the same bake gives the same file.
+pub fn bake_meta(
+    target: &Target,
+    objective: &Objective,
+    params: &BakeParams,
+    design: KeyDesign,
+    version: &str,
+) -> LutMeta {
+    LutMeta {
+        target: target.to_text(),
+        optimizer: objective.describe(),
+        params: format!("{} key={}", params.describe(), design.name()),
+        seed: params.seed,
+        version: version.to_string(),
+    }
+}
+
 /// Why a bake stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum BakeError {
