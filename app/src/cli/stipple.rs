@@ -72,11 +72,12 @@ pub struct Args {
     #[arg(long, value_name = "blue|step|none|FILE.thl")]
     lut: Option<String>,
     /// Page size: A0–A6, Letter, Legal (turned to the image's orientation, see
-    /// --orientation) or WIDTHxHEIGHTmm (e.g. 300x200mm, as given).
+    /// --orientation) or WIDTHxHEIGHT with a unit, mm, cm or in (e.g. 300x200mm, 11x8.5in; as
+    /// given). The SVG is in mm whatever the unit.
     #[arg(long, value_name = "SIZE", default_value = "A4")]
     page: String,
     /// Orientation of a named page size: `auto` turns it to the image's (landscape for a
-    /// wide image), `portrait` or `landscape` force it. A WIDTHxHEIGHTmm page is used as given.
+    /// wide image), `portrait` or `landscape` force it. A size with a unit (300x200mm) is used as given.
     #[arg(long, value_enum, default_value_t = Orientation::Auto)]
     orientation: Orientation,
     /// Margin on every side of the page (mm); the image is fitted, centred, inside it.
@@ -156,7 +157,7 @@ pub enum Orientation {
 
 /// `page` (parsed from `text`) turned as `orientation` asks; sizes given in mm stay as given.
 pub(crate) fn orient(page: Page, text: &str, orientation: Orientation, domain: Domain) -> Page {
-    if text.trim().to_ascii_lowercase().ends_with("mm") {
+    if Page::is_custom(text) {
         return page;
     }
     let landscape = match orientation {

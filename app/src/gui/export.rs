@@ -140,8 +140,8 @@ pub fn run_export(job: &ExportJob, id: JobId, shared: &Shared) -> Result<Option<
     Ok(Some(format!("wrote {} ({message})", job.path.display())))
 }
 
-/// Named page sizes the dialog offers (any `WxHmm` can be typed).
-const PAGES: [&str; 6] = ["A3", "A4", "A5", "Letter", "Legal", "300x300mm"];
+/// Named page sizes the dialog offers (any `WxH` in mm, cm or in can be typed).
+const PAGES: [&str; 7] = ["A3", "A4", "A5", "Letter", "Legal", "300x300mm", "11x17in"];
 
 /// The export dialog's contents. Returns true when the user pressed Write file.
 pub fn dialog_ui(ui: &mut egui::Ui, e: &mut ExportSettings, dialogs: bool) -> bool {

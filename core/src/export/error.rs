@@ -4,8 +4,10 @@
 /// Errors of the exports, naming the offending value.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
-    /// A page size that is not `A0`–`A6`, `Letter`, `Legal` or `WxHmm`.
-    #[error("page {0:?} is not A0–A6, Letter, Legal or WIDTHxHEIGHTmm (e.g. 300x200mm)")]
+    /// A page size that is not `A0`–`A6`, `Letter`, `Legal` or `WxH` in mm, cm or in.
+    #[error(
+        "page {0:?} is not A0–A6, Letter, Legal or WIDTHxHEIGHT in mm, cm or in (e.g. 300x200mm, 11x8.5in)"
+    )]
     BadPage(String),
     /// A page, margin or dot size that is not finite and positive, or margins that leave no
     /// room.

@@ -21,8 +21,8 @@ pub struct Page {
 }
 
 impl Page {
-    /// Parses `A0`..`A6` (portrait), `Letter`, `Legal` or `WxHmm` (e.g. `300x200mm`), with a
-    /// margin in mm; checks that something fits inside the margins.
+    /// Parses `A0`..`A6` (portrait), `Letter`, `Legal` or `WxH` with a unit: `mm`, `cm` or
+    /// `in` (e.g. `300x200mm`, `11x8.5in`), with a margin in mm; checks that something fits inside the margins.
     pub fn parse(text: &str, margin_mm: f64) -> Result<Page, ExportError> {
         let t = text.trim();
         let (w, h) = match t.to_ascii_lowercase().as_str() {
@@ -36,16 +36,35 @@ impl Page {
             "letter" => (215.9, 279.4),
             "legal" => (215.9, 355.6),
             other => {
-                let body = other.strip_suffix("mm").ok_or_else(|| ExportError::BadPage(t.to_string()))?;
+                let (body, mm_per) =
+                    Self::custom_unit(other).ok_or_else(|| ExportError::BadPage(t.to_string()))?;
                 let (a, b) = body.split_once('x').ok_or_else(|| ExportError::BadPage(t.to_string()))?;
-                let parse =
-                    |s: &str| s.trim().parse::<f64>().map_err(|_| ExportError::BadPage(t.to_string()));
+                // To 0.001 mm: 11 in is 279.4 mm, not 279.40000000000003 (the SVG prints it).
+                let parse = |s: &str| {
+                    s.trim()
+                        .parse::<f64>()
+                        .map(|v| (v * mm_per * 1000.0).round() / 1000.0)
+                        .map_err(|_| ExportError::BadPage(t.to_string()))
+                };
                 (parse(a)?, parse(b)?)
             }
         };
         let page = Page { width_mm: w, height_mm: h, margin_mm };
         page.validate()?;
         Ok(page)
+    }
+
+    /// Whether `text` is a size given with its unit (`WxHmm`, `WxHcm`, `WxHin`), which is used
+    /// as given, not turned to the image's orientation as named sizes are.
+    pub fn is_custom(text: &str) -> bool {
+        Self::custom_unit(&text.trim().to_ascii_lowercase()).is_some()
+    }
+
+    /// A lower-case custom size's `WxH` part and its unit in mm.
+    fn custom_unit(lower: &str) -> Option<(&str, f64)> {
+        [("mm", 1.0), ("cm", 10.0), ("in", 25.4)]
+            .into_iter()
+            .find_map(|(unit, mm)| lower.strip_suffix(unit).map(|body| (body, mm)))
     }
 
     /// Checks sizes: finite, positive page up to [`MAX_PAGE_MM`], margin ≥ 0 leaving room.
@@ -141,7 +160,11 @@ mod tests {
     fn bad_pages_are_named() {
         assert!(Page::parse("A4", 10.0).is_ok());
         assert_eq!(Page::parse("300x200mm", 5.0).unwrap().width_mm, 300.0);
-        for bad in ["B5", "300x200", "x200mm", "300xmm"] {
+        let inches = Page::parse("11x8.5in", 5.0).unwrap();
+        assert_eq!((inches.width_mm, inches.height_mm), (279.4, 215.9));
+        assert_eq!(Page::parse("30x20cm", 5.0).unwrap().height_mm, 200.0);
+        assert!(Page::is_custom(" 11x8.5IN") && Page::is_custom("30x20cm") && !Page::is_custom("Letter"));
+        for bad in ["B5", "300x200", "x200mm", "300xmm", "11x8.5ft", "in"] {
             assert!(matches!(Page::parse(bad, 0.0), Err(ExportError::BadPage(_))), "{bad}");
         }
         assert!(matches!(Page::parse("A4", 150.0), Err(ExportError::BadSize { what: "margin", .. })));

@@ -228,6 +228,7 @@ fn svg_pages_have_mm_sizes_a_layer_metadata_and_about_n_dots() {
         (ramp.clone(), 10_000, "A4", "portrait", ("210mm", "297mm", "0 0 210 297")),
         (ramp.clone(), 10_000, "A4", "auto", ("297mm", "210mm", "0 0 297 210")),
         (PathBuf::from("default"), 20_000, "300x200mm", "portrait", ("300mm", "200mm", "0 0 300 200")),
+        (ramp.clone(), 10_000, "8.5x11in", "auto", ("215.9mm", "279.4mm", "0 0 215.9 279.4")),
     ] {
         let out = p("page.svg");
         let n_text = n.to_string();
