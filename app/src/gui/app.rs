@@ -640,7 +640,9 @@ impl eframe::App for TrihexApp {
             match tiling_library() {
                 Ok(library) => {
                     let (bake, table, dialogs) = (&mut self.bake, &mut self.settings.table, self.dialogs);
+                    // Over the canvas, not over the side panel's controls.
                     egui::Window::new("Bake an offset table")
+                        .default_pos([340.0, 60.0])
                         .open(&mut open)
                         .resizable(false)
                         .show(&ctx, |ui| bake.ui(ui, library, table, dialogs));
