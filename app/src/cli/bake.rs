@@ -50,8 +50,9 @@ pub struct Args {
     /// Root seed of the bake's window of the tiling.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// What selects a table row: `shape` (the parent's shape; small, coarse) or `position`
-    /// (the grandparent's shape and the parent's rank in it; λ× the rows, fits better).
+    /// What selects a table row: `shape` (the parent's shape; small, coarse), `shape-rank`
+    /// (the parent's shape and its rank in its parent) or `position` (the grandparent's shape
+    /// and the parent's rank in it; λ× the rows of `shape`, fits best).
     #[arg(long, value_name = "KEY", default_value = "position")]
     key: String,
     /// Parents per bake window (about), overriding the --quick/full value.

@@ -12,13 +12,22 @@
 //!                          r=1          r=18         r=36                          (2 cores)
 //! centroids (none)         0.035/1.31   0.201/1.24   0.053/1.27          –       –
 //! shape, 4k parents, 60 it 0.039/1.38   0.0096/2.23  0.0070/2.26         0.54 MB 79 s
+//! shape-rank, 40k, 60 it   0.021/1.57   0.0068/2.32  0.0060/2.56         20 MB*  27 min†
 //! position, 40k, 60 it     0.012/2.06   0.0072/2.42  0.0055/2.76         20 MB   ≈ 15 min
 //! position, 40k, 200 it    0.012/2.69   0.0065/3.00  0.0054/3.74         20 MB   ≈ 54 min
 //! GBN optimizer itself     0.0002/3.81 (every N)
 //! ```
 //!
-//! The position key is the better one at every column (the shape key cannot improve column
-//! 1 at all: one point per parent keyed by its shape alone stays where the centroid was).
+//! \* 8 156 of its 15 059 rows occur (10.9 MB if stored compactly). † Shape stage and
+//! shape-rank stage at 40 000 parents each (835 s + 769 s) while another build ran; r = 9 and
+//! 27: 0.0090/2.06 and 0.0074/2.46.
+//!
+//! Shape-rank sits between the two at every column but r = 18 (P_low there is within the
+//! realization noise): knowing the parent's rank halves column 1's P_low (0.039 → 0.021),
+//! knowing its siblings too (position) nearly halves it again (0.012), for the same stored
+//! size. The position key is the better one at every column (the shape key cannot improve
+//! column 1 at all: one point per parent keyed by its shape alone stays where the centroid
+//! was), and it fits the 32 MiB budget, so it is the one shipped (`blue`).
 //! Long descents without [`super::peaks::PeakGuard`] crystallize some columns (r = 9:
 //! radial peak 20.5 at 200 iterations, r = 3: 24); with it (the default) r = 9 at 200
 //! iterations has P_low 0.0084 and radial peak 2.73 at f/√N = 1.08.
@@ -31,6 +40,12 @@ use crate::tiling::RuleLibrary;
 pub enum KeyDesign {
     /// The parent's shape alone (S = 11·λ rows for trihexes): the coarsest key.
     Shape,
+    /// The parent's shape and its rank in its own parent (S·λ rows, of which the pairs that
+    /// occur are used: 8 156 of 15 059 for trihexes). It places the parent in its parent
+    /// without fixing which siblings surround it: between [`KeyDesign::Shape`] and
+    /// [`KeyDesign::Position`], which has one row per (grandparent shape, rank), i.e. one per
+    /// (shape, rank) *and* sibling configuration.
+    ShapeRank,
     /// The grandparent's shape and the parent's rank in it (S·λ rows). This fixes the parent's
     /// shape *and* its siblings, i.e. the part of its neighbourhood inside the grandparent: the
     /// depth-1 structural index of the supplement (Eq. 9) with the shape standing for the
@@ -40,13 +55,14 @@ pub enum KeyDesign {
 
 impl KeyDesign {
     /// Every design, coarse to fine.
-    pub const ALL: [KeyDesign; 2] = [KeyDesign::Shape, KeyDesign::Position];
+    pub const ALL: [KeyDesign; 3] = [KeyDesign::Shape, KeyDesign::ShapeRank, KeyDesign::Position];
 
     /// Its tag in table files.
     pub fn tag(self) -> u8 {
         match self {
             KeyDesign::Shape => 0,
             KeyDesign::Position => 1,
+            KeyDesign::ShapeRank => 2,
         }
     }
 
@@ -60,6 +76,7 @@ impl KeyDesign {
         match self {
             KeyDesign::Shape => "shape",
             KeyDesign::Position => "position",
+            KeyDesign::ShapeRank => "shape-rank",
         }
     }
 
@@ -72,7 +89,7 @@ impl KeyDesign {
     pub fn rows(self, shapes: usize, lambda: usize) -> usize {
         match self {
             KeyDesign::Shape => shapes,
-            KeyDesign::Position => shapes * lambda,
+            KeyDesign::ShapeRank | KeyDesign::Position => shapes * lambda,
         }
     }
 
@@ -81,6 +98,7 @@ impl KeyDesign {
     pub fn row(self, parent: ParentKey, lambda: usize) -> usize {
         match self {
             KeyDesign::Shape => parent.shape.index(),
+            KeyDesign::ShapeRank => parent.shape.index() * lambda + parent.rank as usize,
             KeyDesign::Position => parent.parent_shape.index() * lambda + parent.rank as usize,
         }
     }
@@ -94,7 +112,10 @@ impl KeyDesign {
     }
 
     /// A representative parent of every row: `keys()[row(k)] == k`'s row. For
-    /// [`KeyDesign::Position`] the parent's shape follows from the grandparent's rule.
+    /// [`KeyDesign::Position`] the parent's shape follows from the grandparent's rule; for
+    /// [`KeyDesign::ShapeRank`] the grandparent is the first shape (in index order) with that
+    /// child at that rank, or the parent's own shape for a pair that never occurs (a row no
+    /// tiling reads, which keeps its starting offsets).
     pub fn parents(self, library: &RuleLibrary) -> Vec<ParentKey> {
         let rules = library.rules();
         match self {
@@ -102,6 +123,29 @@ impl KeyDesign {
                 .iter()
                 .map(|r| ParentKey { shape: r.shape(), rank: 0, parent_shape: r.shape() })
                 .collect(),
+            KeyDesign::ShapeRank => {
+                let lambda = library.subdivision().lambda() as usize;
+                let mut keys: Vec<ParentKey> = rules
+                    .iter()
+                    .flat_map(|r| {
+                        (0..lambda).map(|j| ParentKey {
+                            shape: r.shape(),
+                            rank: j as u32,
+                            parent_shape: r.shape(),
+                        })
+                    })
+                    .collect();
+                let mut seen = vec![false; keys.len()];
+                for g in rules {
+                    for (j, c) in g.children().iter().enumerate() {
+                        let row = c.shape.index() * lambda + j;
+                        if !std::mem::replace(&mut seen[row], true) {
+                            keys[row].parent_shape = g.shape();
+                        }
+                    }
+                }
+                keys
+            }
             KeyDesign::Position => rules
                 .iter()
                 .flat_map(|g| {

@@ -226,6 +226,26 @@ impl OffsetTable for OffsetLut {
         self.row_offset(self.design.row(parent, self.lambda), column as usize, rank as usize)
     }
 
+    /// [`crate::sampling::interpolated_offset`] of every rank in `out`, from one row: the two
+    /// columns it reads are adjacent in memory.
+    #[inline]
+    fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
+        let row = self.design.row(parent, self.lambda);
+        // Positive: truncation is the floor.
+        let lo = column as usize;
+        let frac = column - lo as f64;
+        for (rank, o) in out.iter_mut().enumerate() {
+            *o = if rank < lo && frac > 0.0 {
+                let a = self.row_offset(row, lo, rank);
+                let b = self.row_offset(row, lo + 1, rank);
+                a + (b - a) * frac
+            } else {
+                let hi = if frac > 0.0 { lo + 1 } else { lo };
+                self.row_offset(row, hi.max(rank + 1), rank)
+            };
+        }
+    }
+
     fn max_offset(&self) -> f64 {
         self.max_offset
     }

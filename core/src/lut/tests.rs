@@ -202,3 +202,59 @@ fn key_rows_are_dense_and_parents_represent_them() {
     }
     let _: ParentKey = KeyDesign::Shape.parents(lib())[0];
 }
+
+#[test]
+fn shape_rank_rows_merge_grandparents_that_position_keeps_apart() {
+    let lambda = lib().subdivision().lambda() as usize;
+    let mut by_pair = std::collections::HashMap::new();
+    let (mut merged, mut pairs) = (0, std::collections::HashSet::new());
+    for g in lib().rules() {
+        for (j, c) in g.children().iter().enumerate() {
+            let key = ParentKey { shape: c.shape, rank: j as u32, parent_shape: g.shape() };
+            pairs.insert(KeyDesign::ShapeRank.row(key, lambda));
+            if let Some(other) = by_pair.insert((c.shape, j), key) {
+                // Same parent shape and rank, other grandparent: one shape-rank row, two
+                // position rows.
+                assert_eq!(KeyDesign::ShapeRank.row(other, lambda), KeyDesign::ShapeRank.row(key, lambda));
+                assert_ne!(KeyDesign::Position.row(other, lambda), KeyDesign::Position.row(key, lambda));
+                merged += 1;
+            }
+        }
+    }
+    // Measured for the default tiling: 8 156 of the 15 059 (shape, rank) pairs occur.
+    assert!(merged > 1000, "{merged}");
+    assert!(pairs.len() < KeyDesign::ShapeRank.rows(lib().rules().len(), lambda), "{}", pairs.len());
+    // Control: the shape key merges even more (every rank of a shape).
+    let shapes: std::collections::HashSet<_> =
+        by_pair.values().map(|k| KeyDesign::Shape.row(*k, lambda)).collect();
+    assert!(shapes.len() < pairs.len());
+}
+
+#[test]
+fn batched_offsets_equal_the_interpolated_ones_bit_for_bit() {
+    use crate::sampling::interpolated_offset;
+    let lambda = lib().subdivision().lambda() as usize;
+    let lut = shipped::load("step", lib()).unwrap();
+    let none = CentroidOffsets::new(lib());
+    let parents: Vec<ParentKey> = KeyDesign::Position.parents(lib()).into_iter().step_by(331).collect();
+    let mut out = vec![DVec2::ZERO; lambda];
+    let mut differs = 0;
+    for parent in parents {
+        for step in 0..=4 * (lambda - 1) {
+            let column = 1.0 + step as f64 / 4.0;
+            for n in [1, lambda / 2, lambda] {
+                lut.offsets_at(parent, column, &mut out[..n]);
+                for (j, o) in out[..n].iter().enumerate() {
+                    assert_eq!(*o, interpolated_offset(lut, parent, column, j as u32), "{column} {j}");
+                    differs += usize::from(*o != interpolated_offset(&none, parent, column, j as u32));
+                }
+                none.offsets_at(parent, column, &mut out[..n]);
+                for (j, o) in out[..n].iter().enumerate() {
+                    assert_eq!(*o, interpolated_offset(&none, parent, column, j as u32));
+                }
+            }
+        }
+    }
+    // Control: the table's offsets are not the centroid table's.
+    assert!(differs > 1000, "{differs}");
+}

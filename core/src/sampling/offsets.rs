@@ -46,6 +46,42 @@ pub trait OffsetTable: Send + Sync {
     /// result. The default does nothing (a table that computes its offsets).
     #[inline]
     fn warm(&self, _parent: ParentKey, _column: f64) {}
+
+    /// `out[j]` = [`interpolated_offset`]`(self, parent, column, j)` for j = 0 … out.len() − 1
+    /// (fractional `column` ∈ [1, λ], `out.len()` ≤ λ): the offsets of one parent's children
+    /// in one call, which a table answers from adjacent memory. An override must give the
+    /// same values, bit for bit; the default calls [`OffsetTable::offset`].
+    #[inline]
+    fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = interpolated_offset(self, parent, column, j as u32);
+        }
+    }
+}
+
+/// Offset of child `rank` of `parent` at the fractional rank-range column `column` ∈ [1, λ]
+/// (ALGORITHM.md §6: offsets interpolated between columns): for rank < ⌊column⌋ the linear
+/// interpolation between columns ⌊column⌋ and ⌊column⌋ + 1; otherwise (a child at or past
+/// the rank range, emitted because lower ranks had zero density) the first column that holds
+/// the rank, at or above ⌈column⌉.
+#[inline]
+pub fn interpolated_offset<T: OffsetTable + ?Sized>(
+    table: &T,
+    parent: ParentKey,
+    column: f64,
+    rank: u32,
+) -> DVec2 {
+    // Positive: truncation is the floor.
+    let lo = column as u32;
+    let frac = column - f64::from(lo);
+    if rank < lo && frac > 0.0 {
+        let a = table.offset(parent, lo, rank);
+        let b = table.offset(parent, lo + 1, rank);
+        a + (b - a) * frac
+    } else {
+        let hi = if frac > 0.0 { lo + 1 } else { lo };
+        table.offset(parent, hi.max(rank + 1), rank)
+    }
 }
 
 /// The table without optimized offsets: every child at its own centroid, except that the
@@ -94,6 +130,11 @@ impl<T: OffsetTable + ?Sized> OffsetTable for &T {
     #[inline]
     fn warm(&self, parent: ParentKey, column: f64) {
         (**self).warm(parent, column)
+    }
+
+    #[inline]
+    fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
+        (**self).offsets_at(parent, column, out)
     }
 }
 

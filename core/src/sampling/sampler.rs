@@ -51,7 +51,7 @@
 
 use rayon::prelude::*;
 
-use super::offsets::{OffsetTable, ParentKey, complex_mul};
+use super::offsets::{OffsetTable, ParentKey, complex_mul, interpolated_offset};
 use crate::DVec2;
 use crate::density::Density;
 use crate::density::Rect as DensityRect;
@@ -586,6 +586,7 @@ impl<'a> Sampler<'a> {
     {
         let mut stack = vec![start];
         let mut values = vec![0.0; self.lambda];
+        let mut offsets = vec![DVec2::ZERO; self.lambda];
         while let Some(e) = stack.pop() {
             stats.tiles += 1;
             if self.descends(ctx, &e, stats) {
@@ -606,7 +607,7 @@ impl<'a> Sampler<'a> {
                 }
             } else {
                 stats.emitting += 1;
-                self.emit(ctx, &e, &mut values, out);
+                self.emit(ctx, &e, &mut values, &mut offsets, out);
             }
         }
         Ok(())
@@ -693,9 +694,15 @@ impl<'a> Sampler<'a> {
         Some(Entry { tile, rank, parent_shape, bound })
     }
 
-    /// Emits the children of `e` that pass the threshold (`values`: scratch of λ).
-    fn emit<D, O>(&self, ctx: &Ctx<'_, D, O>, e: &Entry, values: &mut [f64], out: &mut Vec<Sample>)
-    where
+    /// Emits the children of `e` that pass the threshold (`values`, `offsets`: scratch of λ).
+    fn emit<D, O>(
+        &self,
+        ctx: &Ctx<'_, D, O>,
+        e: &Entry,
+        values: &mut [f64],
+        offsets: &mut [DVec2],
+        out: &mut Vec<Sample>,
+    ) where
         D: Density + ?Sized,
         O: OffsetTable + ?Sized,
     {
@@ -708,21 +715,8 @@ impl<'a> Sampler<'a> {
         let s = e.tile.shape.index() * self.lambda;
         let key = ParentKey { shape: e.tile.shape, rank: e.rank, parent_shape: e.parent_shape };
         let centroid = |j: usize| base + complex_mul(self.child_centroid[s + j], to_unit);
-        // Child j at column ρ, f = f(c_j) (normalized).
-        let mut emit_one = |j: usize, rho: f64, f: f64| {
-            let column = rho.clamp(1.0, lambda);
-            // Positive: truncation is the floor.
-            let lo = column as u32;
-            let frac = column - f64::from(lo);
-            let rank = j as u32;
-            let offset = if rank < lo && frac > 0.0 {
-                let a = ctx.offsets.offset(key, lo, rank);
-                let b = ctx.offsets.offset(key, lo + 1, rank);
-                a + (b - a) * frac
-            } else {
-                let hi = if frac > 0.0 { lo + 1 } else { lo };
-                ctx.offsets.offset(key, hi.max(rank + 1), rank)
-            };
+        // Child j with offset `offset`, f = f(c_j) (normalized).
+        let mut emit_one = |j: usize, offset: DVec2, f: f64| {
             let (p, f) = if offset == DVec2::ZERO {
                 (centroid(j), f)
             } else {
@@ -738,6 +732,17 @@ impl<'a> Sampler<'a> {
                 });
             }
         };
+        // The offsets of the children of a tile whose rank range is ρ: the first ⌈ρ⌉ (those
+        // the threshold emits unless lower ranks have zero density) in one table call.
+        let batch = |rho: f64, offsets: &mut [DVec2]| {
+            let column = rho.clamp(1.0, lambda);
+            let n = (column.ceil() as usize).min(self.lambda);
+            ctx.offsets.offsets_at(key, column, &mut offsets[..n]);
+            (column, n)
+        };
+        let offset = |offsets: &[DVec2], (column, n): (f64, usize), j: usize| {
+            if j < n { offsets[j] } else { interpolated_offset(ctx.offsets, key, column, j as u32) }
+        };
         match ctx.threshold {
             Threshold::ParentMean => {
                 let mut sum = 0.0;
@@ -746,6 +751,10 @@ impl<'a> Sampler<'a> {
                     sum += *v;
                 }
                 let rho = sum / lambda * per_unit;
+                if u >= rho {
+                    return;
+                }
+                let range = batch(rho, offsets);
                 let mut kept = 0.0;
                 for (j, &f) in values.iter().enumerate() {
                     if f <= 0.0 {
@@ -754,7 +763,7 @@ impl<'a> Sampler<'a> {
                     if kept + u >= rho {
                         break;
                     }
-                    emit_one(j, rho, f);
+                    emit_one(j, offset(offsets, range, j), f);
                     kept += 1.0;
                 }
             }
@@ -762,6 +771,10 @@ impl<'a> Sampler<'a> {
                 let half = 0.5 * self.levels[k].area.sqrt();
                 let centre = base + complex_mul(self.centroid[e.tile.shape.index()], self.levels[k].to_unit);
                 let rho = ctx.normalize(ctx.density.mean_over(&DensityRect::around(centre, half))) * per_unit;
+                if u >= rho {
+                    return;
+                }
+                let range = batch(rho, offsets);
                 let mut kept = 0.0;
                 for j in 0..self.lambda {
                     if kept + u >= rho {
@@ -769,7 +782,7 @@ impl<'a> Sampler<'a> {
                     }
                     let f = ctx.normalize(ctx.density.value(centroid(j)));
                     if f > 0.0 {
-                        emit_one(j, rho, f);
+                        emit_one(j, offset(offsets, range, j), f);
                         kept += 1.0;
                     }
                 }
@@ -784,7 +797,11 @@ impl<'a> Sampler<'a> {
                     let f = ctx.normalize(ctx.density.value(centroid(j)));
                     let rho = f * per_unit;
                     if (j as f64) + u < rho {
-                        emit_one(j, rho, f);
+                        emit_one(
+                            j,
+                            interpolated_offset(ctx.offsets, key, rho.clamp(1.0, lambda), j as u32),
+                            f,
+                        );
                     }
                 }
             }
