@@ -3,7 +3,7 @@
 
 use super::key::KeyDesign;
 use crate::DVec2;
-use crate::sampling::{CentroidOffsets, OffsetTable, ParentKey, complex_mul};
+use crate::sampling::{CentroidOffsets, OffsetTable, ParentKey, between_columns, complex_mul};
 use crate::tiling::{RuleLibrary, ShapeBounds};
 
 /// Fixed-point steps per mean spacing of a column's points: a stored offset is an i8 pair
@@ -226,23 +226,13 @@ impl OffsetTable for OffsetLut {
         self.row_offset(self.design.row(parent, self.lambda), column as usize, rank as usize)
     }
 
-    /// [`crate::sampling::interpolated_offset`] of every rank in `out`, from one row: the two
-    /// columns it reads are adjacent in memory.
+    /// [`crate::sampling::interpolated_offset`] of every rank in `out`, from one row (computed
+    /// once): the two columns it reads are adjacent in memory.
     #[inline]
     fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
         let row = self.design.row(parent, self.lambda);
-        // Positive: truncation is the floor.
-        let lo = column as usize;
-        let frac = column - lo as f64;
         for (rank, o) in out.iter_mut().enumerate() {
-            *o = if rank < lo && frac > 0.0 {
-                let a = self.row_offset(row, lo, rank);
-                let b = self.row_offset(row, lo + 1, rank);
-                a + (b - a) * frac
-            } else {
-                let hi = if frac > 0.0 { lo + 1 } else { lo };
-                self.row_offset(row, hi.max(rank + 1), rank)
-            };
+            *o = between_columns(column, rank as u32, |c| self.row_offset(row, c as usize, rank));
         }
     }
 

@@ -9,7 +9,7 @@ pub mod offsets;
 pub mod sampler;
 
 pub(crate) use offsets::complex_mul;
-pub use offsets::{CentroidOffsets, OffsetTable, ParentKey, interpolated_offset};
+pub use offsets::{CentroidOffsets, OffsetTable, ParentKey, between_columns, interpolated_offset};
 pub use sampler::{
     Amount, MAX_COUNT, Request, Sample, SampleBuffers, SampleError, SampleStats, SampleSummary, Sampler,
     Sampling, TASKS, Threshold,

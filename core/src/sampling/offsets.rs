@@ -59,11 +59,8 @@ pub trait OffsetTable: Send + Sync {
     }
 }
 
-/// Offset of child `rank` of `parent` at the fractional rank-range column `column` ∈ [1, λ]
-/// (ALGORITHM.md §6: offsets interpolated between columns): for rank < ⌊column⌋ the linear
-/// interpolation between columns ⌊column⌋ and ⌊column⌋ + 1; otherwise (a child at or past
-/// the rank range, emitted because lower ranks had zero density) the first column that holds
-/// the rank, at or above ⌈column⌉.
+/// Offset of child `rank` of `parent` at the fractional rank-range column `column` ∈ [1, λ]:
+/// [`between_columns`] of the table's offsets.
 #[inline]
 pub fn interpolated_offset<T: OffsetTable + ?Sized>(
     table: &T,
@@ -71,16 +68,27 @@ pub fn interpolated_offset<T: OffsetTable + ?Sized>(
     column: f64,
     rank: u32,
 ) -> DVec2 {
+    between_columns(column, rank, |c| table.offset(parent, c, rank))
+}
+
+/// The offset of child `rank` at the fractional rank-range column `column` ∈ [1, λ]
+/// (ALGORITHM.md §6: offsets interpolated between columns), from `at(c)`, its offset in whole
+/// column c: for rank < ⌊column⌋ the linear interpolation between columns ⌊column⌋ and
+/// ⌊column⌋ + 1; otherwise (a child at or past the rank range, emitted because lower ranks had
+/// zero density) the first column that holds the rank, at or above ⌈column⌉. The one
+/// definition every table's lookups go through.
+#[inline]
+pub fn between_columns(column: f64, rank: u32, at: impl Fn(u32) -> DVec2) -> DVec2 {
     // Positive: truncation is the floor.
     let lo = column as u32;
     let frac = column - f64::from(lo);
     if rank < lo && frac > 0.0 {
-        let a = table.offset(parent, lo, rank);
-        let b = table.offset(parent, lo + 1, rank);
+        let a = at(lo);
+        let b = at(lo + 1);
         a + (b - a) * frac
     } else {
         let hi = if frac > 0.0 { lo + 1 } else { lo };
-        table.offset(parent, hi.max(rank + 1), rank)
+        at(hi.max(rank + 1))
     }
 }
 
