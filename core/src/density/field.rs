@@ -61,7 +61,8 @@ impl Rect {
 ///
 /// Invariants every implementation keeps: values are finite and ≥ 0; `max_over(r)` ≥ every
 /// `value(p)` with p in r ∩ domain (a conservative bound, so culling never drops a sample;
-/// implementations state any resolution caveat); `max_over` of a rectangle missing the
+/// implementations state any resolution caveat); 0 ≤ `min_over(r)` ≤ every `value(p)` with p
+/// in r; `max_over` of a rectangle missing the
 /// domain is 0; `mean_over(r)` is the mean over r ∩ domain (0 if empty) to the accuracy the
 /// implementation states. Outside the domain the density is 0.
 pub trait Density: Send + Sync {
@@ -73,6 +74,12 @@ pub trait Density: Send + Sync {
     fn max_over(&self, r: &Rect) -> f64;
     /// The mean of ρ over `r` ∩ domain.
     fn mean_over(&self, r: &Rect) -> f64;
+    /// A lower bound of ρ at every point of `r`, 0 if `r` is not inside the domain (points
+    /// outside it have ρ = 0). It lets the sampler skip re-reading ρ where it moved a sample
+    /// (a positive bound proves ρ > 0 there). The default, 0, is always valid.
+    fn min_over(&self, _r: &Rect) -> f64 {
+        0.0
+    }
     /// ∫ρ over the domain (domain units²).
     fn integral(&self) -> f64;
 }

@@ -254,6 +254,13 @@ impl Density for ImageDensity {
         self.mip.mean_over(&self.pixel_rect(r))
     }
 
+    fn min_over(&self, r: &Rect) -> f64 {
+        if !(self.domain.contains(r.min) && self.domain.contains(r.max)) {
+            return 0.0;
+        }
+        f64::from(self.mip.min_over(&self.pixel_rect(r)))
+    }
+
     fn integral(&self) -> f64 {
         self.mip.global_sum() / (self.scale * self.scale)
     }

@@ -1,17 +1,18 @@
-//! A max/sum pyramid over a pixel grid: O(1) conservative maxima and fast means over
-//! rectangles, for culling and thresholds in the sampler.
+//! A max/min/sum pyramid over a pixel grid: O(1) conservative maxima and minima and fast
+//! means over rectangles, for culling, thresholds and positivity checks in the sampler.
 //!
 //! Level 0 is the W×H grid itself (row 0 at the top). Level l has ⌈W/2^l⌉ × ⌈H/2^l⌉ texels;
 //! texel (i, j) covers the pixels [i·2^l, (i+1)·2^l) × [j·2^l, (j+1)·2^l) clipped to the image,
-//! and stores their maximum and their sum. The top level is 1×1. Memory: about 2/3 of the
-//! level-0 grid again (two f32 per texel on levels ≥ 1).
+//! and stores their maximum, minimum and sum. The top level is 1×1. Memory: the level-0 grid
+//! again (three f32 per texel on levels ≥ 1).
 
-/// One level above the base: maximum and sum of the covered pixels.
+/// One level above the base: maximum, minimum and sum of the covered pixels.
 #[derive(Clone, Debug, PartialEq)]
 struct Level {
     width: usize,
     height: usize,
     max: Vec<f32>,
+    min: Vec<f32>,
     sum: Vec<f32>,
 }
 
@@ -49,28 +50,31 @@ impl MipPyramid {
         while w > 1 || h > 1 {
             let (nw, nh) = (w.div_ceil(2), h.div_ceil(2));
             let mut max = vec![0f32; nw * nh];
+            let mut min = vec![0f32; nw * nh];
             let mut sum = vec![0f32; nw * nh];
             {
-                let (pmax, psum): (&[f32], &[f32]) = match levels.last() {
-                    Some(l) => (&l.max, &l.sum),
-                    None => (&base, &base),
+                let (pmax, pmin, psum): (&[f32], &[f32], &[f32]) = match levels.last() {
+                    Some(l) => (&l.max, &l.min, &l.sum),
+                    None => (&base, &base, &base),
                 };
                 for j in 0..nh {
                     for i in 0..nw {
-                        let (mut mx, mut s) = (0f32, 0f64);
+                        let (mut mx, mut mn, mut s) = (0f32, f32::INFINITY, 0f64);
                         for (dj, di) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
                             let (x, y) = (2 * i + di, 2 * j + dj);
                             if x < w && y < h {
                                 mx = mx.max(pmax[y * w + x]);
+                                mn = mn.min(pmin[y * w + x]);
                                 s += f64::from(psum[y * w + x]);
                             }
                         }
                         max[j * nw + i] = mx;
+                        min[j * nw + i] = mn;
                         sum[j * nw + i] = s as f32;
                     }
                 }
             }
-            levels.push(Level { width: nw, height: nh, max, sum });
+            levels.push(Level { width: nw, height: nh, max, min, sum });
             (w, h) = (nw, nh);
         }
         MipPyramid { width, height, base, levels }
@@ -105,16 +109,37 @@ impl MipPyramid {
 
     /// Memory of the pyramid in bytes (base included).
     pub fn memory_bytes(&self) -> usize {
-        4 * self.base.len() + self.levels.iter().map(|l| 8 * l.max.len()).sum::<usize>()
+        4 * self.base.len() + self.levels.iter().map(|l| 12 * l.max.len()).sum::<usize>()
     }
 
-    fn texels(&self, level: usize) -> (usize, usize, &[f32], &[f32]) {
+    /// The texels of `level`: width, height, maxima, minima, sums (level 0: the base for all).
+    fn texels(&self, level: usize) -> (usize, usize, &[f32], &[f32], &[f32]) {
         if level == 0 {
-            (self.width, self.height, &self.base, &self.base)
+            (self.width, self.height, &self.base, &self.base, &self.base)
         } else {
             let l = &self.levels[level - 1];
-            (l.width, l.height, &l.max, &l.sum)
+            (l.width, l.height, &l.max, &l.min, &l.sum)
         }
+    }
+
+    /// The largest (`max`) or smallest texel over the pixel span [c0, c1) × [r0, r1), read at
+    /// the smallest level where the span is at most 4 texels wide and high.
+    #[inline]
+    fn extreme_over(&self, (c0, c1, r0, r1): (usize, usize, usize, usize), max: bool) -> f32 {
+        let mut level = 0;
+        while ((c1 - 1) >> level) - (c0 >> level) > 3 || ((r1 - 1) >> level) - (r0 >> level) > 3 {
+            level += 1;
+        }
+        let (w, _, maxima, minima, _) = self.texels(level);
+        let (values, init, fold): (_, _, fn(f32, f32) -> f32) =
+            if max { (maxima, 0.0, f32::max) } else { (minima, f32::INFINITY, f32::min) };
+        let mut m = init;
+        for j in (r0 >> level)..=((r1 - 1) >> level) {
+            for i in (c0 >> level)..=((c1 - 1) >> level) {
+                m = fold(m, values[j * w + i]);
+            }
+        }
+        m
     }
 
     /// The integer pixel span [c0, c1) × [r0, r1) of the pixels whose closed squares meet
@@ -136,19 +161,22 @@ impl MipPyramid {
     /// where the span is at most 4 texels wide and high (exact for spans up to 4×4 pixels;
     /// otherwise it overestimates by at most the texels' overhang, under one texel a side).
     pub fn max_over(&self, r: &PixelRect) -> f32 {
-        let Some((c0, c1, r0, r1)) = self.span(r) else { return 0.0 };
-        let mut level = 0;
-        while ((c1 - 1) >> level) - (c0 >> level) > 3 || ((r1 - 1) >> level) - (r0 >> level) > 3 {
-            level += 1;
+        let Some(span) = self.span(r) else { return 0.0 };
+        self.extreme_over(span, true)
+    }
+
+    /// A lower bound of the value at every point of `r` whichever pixel a point on a pixel
+    /// edge is read from: the minimum over the pixels within one pixel of `r` (coarser
+    /// texels as in [`MipPyramid::max_over`], whose minimum is lower still), and 0 unless `r`
+    /// lies inside the grid, [0, W) × [0, H) (a point outside it has no pixel).
+    pub fn min_over(&self, r: &PixelRect) -> f32 {
+        let (w, h) = (self.width as f64, self.height as f64);
+        let inside = 0.0 <= r.x0 && r.x0 <= r.x1 && r.x1 < w && 0.0 <= r.y0 && r.y0 <= r.y1 && r.y1 < h;
+        let grown = PixelRect { x0: r.x0 - 1.0, y0: r.y0 - 1.0, x1: r.x1 + 1.0, y1: r.y1 + 1.0 };
+        match self.span(&grown) {
+            Some(span) if inside => self.extreme_over(span, false),
+            _ => 0.0,
         }
-        let (w, _, max, _) = self.texels(level);
-        let mut m = 0f32;
-        for j in (r0 >> level)..=((r1 - 1) >> level) {
-            for i in (c0 >> level)..=((c1 - 1) >> level) {
-                m = m.max(max[j * w + i]);
-            }
-        }
-        m
     }
 
     /// The mean value over the area of `r` ∩ grid (0 if empty): texels of the level where the
@@ -164,7 +192,7 @@ impl MipPyramid {
         }
         let extent = (x1 - x0).min(y1 - y0);
         let level = ((extent / 2.0).log2().floor().max(0.0) as usize).min(self.levels.len());
-        let (w, h, _, sum) = self.texels(level);
+        let (w, h, _, _, sum) = self.texels(level);
         let size = (1usize << level) as f64;
         let (mut acc, mut area) = (0.0, 0.0);
         let (i0, i1) = ((x0 / size).floor() as usize, ((x1 / size).ceil() as usize).min(w));
@@ -244,6 +272,54 @@ mod tests {
             assert_eq!(mip.max_over(&out), 0.0);
             assert_eq!(mip.mean_over(&out), 0.0);
         }
+    }
+
+    /// The lower bound holds against brute force (every pixel within one pixel of the
+    /// rectangle), is 0 for rectangles not inside the grid, and is tight enough to be useful:
+    /// positive over a positive grid, 0 as soon as one zero pixel is near.
+    #[test]
+    fn min_over_is_a_lower_bound_that_sees_zeros() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
+        for (w, h) in [(1, 1), (13, 5), (64, 64), (37, 100)] {
+            let grid = random_grid(w, h, w as u64 * 7 + h as u64);
+            let mip = MipPyramid::new(w, h, grid.clone());
+            for _ in 0..300 {
+                let x0 = rng.random_range(-1.0..w as f64);
+                let y0 = rng.random_range(-1.0..h as f64);
+                let r = PixelRect {
+                    x0,
+                    y0,
+                    x1: x0 + rng.random_range(0.0..w as f64 / 2.0),
+                    y1: y0 + rng.random_range(0.0..h as f64 / 2.0),
+                };
+                let m = mip.min_over(&r);
+                let inside = r.x0 >= 0.0 && r.y0 >= 0.0 && r.x1 < w as f64 && r.y1 < h as f64;
+                if !inside {
+                    assert_eq!(m, 0.0, "{r:?}");
+                    continue;
+                }
+                let near = |v0: f64, v1: f64, i: usize| {
+                    (i as f64) >= v0.floor() - 1.0 && (i as f64) <= v1.floor() + 1.0
+                };
+                let brute = (0..h)
+                    .flat_map(|row| (0..w).map(move |col| (row, col)))
+                    .filter(|&(row, col)| near(r.y0, r.y1, row) && near(r.x0, r.x1, col))
+                    .map(|(row, col)| grid[row * w + col])
+                    .fold(f32::INFINITY, f32::min);
+                assert!(m <= brute, "{r:?}: {m} > {brute}");
+            }
+        }
+        let (w, h) = (64, 64);
+        let mut grid = vec![0.5f32; w * h];
+        let mip = MipPyramid::new(w, h, grid.clone());
+        let r = PixelRect { x0: 10.2, y0: 20.7, x1: 30.0, y1: 22.1 };
+        assert_eq!(mip.min_over(&r), 0.5);
+        // Control: one zero pixel beside the rectangle is seen, one far away is not.
+        grid[23 * w + 31] = 0.0;
+        assert_eq!(MipPyramid::new(w, h, grid.clone()).min_over(&r), 0.0);
+        grid[23 * w + 31] = 0.5;
+        grid[60 * w + 5] = 0.0;
+        assert_eq!(MipPyramid::new(w, h, grid).min_over(&r), 0.5);
     }
 
     /// The bound is tight where it matters: a single bright pixel is found by a rectangle that

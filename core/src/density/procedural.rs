@@ -169,6 +169,26 @@ impl Density for Procedural {
         }
     }
 
+    /// Exact for constant, ramp and Gaussian (the value at the farthest corner from the
+    /// centre); 0 for the Julia set, and for a rectangle not inside the unit square.
+    fn min_over(&self, r: &Rect) -> f64 {
+        if !(Domain::UNIT.contains(r.min) && Domain::UNIT.contains(r.max)) {
+            return 0.0;
+        }
+        match *self {
+            Procedural::Constant(v) => v,
+            Procedural::Ramp { a, b } => (a + (b - a) * r.min.x).min(a + (b - a) * r.max.x).max(0.0),
+            Procedural::Gaussian { centre, sigma } => {
+                let far = DVec2::new(
+                    if centre.x - r.min.x > r.max.x - centre.x { r.min.x } else { r.max.x },
+                    if centre.y - r.min.y > r.max.y - centre.y { r.min.y } else { r.max.y },
+                );
+                (-(far - centre).length_squared() / (2.0 * sigma * sigma)).exp()
+            }
+            Procedural::Julia { .. } => 0.0,
+        }
+    }
+
     /// Exact for constant and ramp; the mean of an 8×8 grid of midpoints otherwise.
     fn mean_over(&self, r: &Rect) -> f64 {
         let r = r.intersect(&Rect::of_domain(Domain::UNIT));
@@ -250,8 +270,9 @@ mod tests {
         }
     }
 
-    /// max_over bounds every value inside random rectangles, and is attained for the analytic
-    /// ones (within the sampling of the check).
+    /// max_over and min_over bound every value inside random rectangles (min_over is 0 for
+    /// rectangles leaving the unit square), and max_over is attained for the analytic ones
+    /// (within the sampling of the check).
     #[test]
     fn bounds_are_conservative() {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
@@ -260,17 +281,24 @@ mod tests {
             for _ in 0..200 {
                 let a = DVec2::new(rng.random_range(-0.2..1.0), rng.random_range(-0.2..1.0));
                 let r = Rect::new(a, a + DVec2::new(rng.random_range(0.0..0.5), rng.random_range(0.0..0.5)));
-                let m = d.max_over(&r);
+                let (m, low) = (d.max_over(&r), d.min_over(&r));
+                let inside = Domain::UNIT.contains(r.min) && Domain::UNIT.contains(r.max);
+                assert!(low >= 0.0 && (inside || low == 0.0), "{text}: {r:?} floor {low}");
                 for _ in 0..50 {
                     let p =
                         DVec2::new(rng.random_range(r.min.x..=r.max.x), rng.random_range(r.min.y..=r.max.y));
                     assert!(d.value(p) <= m + 1e-12, "{text}: {p:?}");
+                    assert!(d.value(p) >= low, "{text}: {p:?} below the floor {low}");
                 }
             }
             let total = d.integral();
             let grid = d.mean_over(&Rect::of_domain(Domain::UNIT));
             assert!(total > 0.0 && (total - grid).abs() < 0.05 * total.max(0.1), "{text}: {total} vs {grid}");
         }
+        // The floors are tight: a ramp's at its low end, a constant's the constant.
+        let inner = Rect::new(DVec2::new(0.2, 0.2), DVec2::new(0.4, 0.3));
+        assert!((Procedural::parse("ramp:1,0.1").unwrap().min_over(&inner) - 0.64).abs() < 1e-12);
+        assert_eq!(Procedural::Constant(0.3).min_over(&inner), 0.3);
         let g = Procedural::parse("gaussian:0.5,0.5,0.1").unwrap();
         assert!((g.integral() - 2.0 * std::f64::consts::PI * 0.01).abs() < 1e-6);
     }

@@ -1,5 +1,14 @@
-//! The in-memory offset table: fixed-point offsets per row, rank-range column and rank, laid
-//! out so that one parent's children read adjacent memory (row, then column, then rank).
+//! The in-memory offset table: fixed-point offsets per row, rank-range column and rank.
+//!
+//! # Layout
+//!
+//! Files store the offsets row by row ([`OffsetLut::fixed`]). In memory the rows are grouped
+//! in blocks of [`KeyDesign::group`] rows (for the position key: the λ siblings under one
+//! grandparent shape), and a block is laid out column by column, then row, then rank. An
+//! emitting tile reads two adjacent columns of its row; its siblings, emitting next at nearly
+//! the same density, read the same columns of the neighbouring rows, which are now the next
+//! bytes (with row-major storage every sibling was a different 1.3 kB row of a 20 MB table:
+//! a cache miss each).
 
 use super::key::KeyDesign;
 use crate::DVec2;
@@ -81,7 +90,13 @@ pub enum TableError {
 pub struct OffsetLut {
     design: KeyDesign,
     lambda: usize,
-    /// rows × [`entries_per_row`] fixed-point offsets (x, y) from the start, in q_r.
+    /// Rows of the key design.
+    rows: usize,
+    /// Rows per block ([`KeyDesign::group`]).
+    group: usize,
+    /// Fixed-point offsets (x, y) from the start, in q_r, in the block layout of the
+    /// [module docs](self) ([`OffsetLut::index`]; whole blocks, the rows past the last one
+    /// zero).
     data: Vec<[i8; 2]>,
     /// Per column 0 … λ − 1: q_r (index 0 unused).
     quantum: Vec<f64>,
@@ -110,10 +125,14 @@ impl OffsetLut {
         }
         let quantum = (0..lambda).map(|c| if c == 0 { 0.0 } else { quantum(library, c) }).collect();
         let anchor = column1_starts(library, design);
+        let group = design.group(lambda);
+        let mut blocked = vec![[0i8; 2]; rows.div_ceil(group) * group * per_row];
         let mut lut = OffsetLut {
             design,
             lambda,
-            data,
+            rows,
+            group,
+            data: Vec::new(),
             quantum,
             anchor,
             last: Vec::new(),
@@ -121,6 +140,14 @@ impl OffsetLut {
             name: if meta.target.is_empty() { design.name().to_string() } else { meta.target.clone() },
             meta,
         };
+        for (row, stored) in data.chunks_exact(per_row).enumerate() {
+            for column in 1..lambda {
+                for rank in 0..column {
+                    blocked[lut.index(row / group, row % group, column, rank)] = stored[entry(column, rank)];
+                }
+            }
+        }
+        lut.data = blocked;
         lut.last = derive_last_column(library, &lut);
         let mut max: f64 = lut.last.iter().map(|v| v.length()).fold(0.0, f64::max);
         for row in 0..rows {
@@ -177,17 +204,26 @@ impl OffsetLut {
 
     /// Number of rows.
     pub fn rows(&self) -> usize {
-        self.data.len() / entries_per_row(self.lambda)
+        self.rows
     }
 
-    /// The stored fixed-point offsets, row-major.
-    pub fn fixed(&self) -> &[[i8; 2]] {
-        &self.data
+    /// The fixed-point offsets as files store them: row-major, each row columns 1 … λ − 1 and
+    /// ranks below the column ([`entry`]).
+    pub fn fixed(&self) -> Vec<[i8; 2]> {
+        let mut out = Vec::with_capacity(self.rows * entries_per_row(self.lambda));
+        for row in 0..self.rows {
+            for column in 1..self.lambda {
+                for rank in 0..column {
+                    out.push(self.data[self.index(row / self.group, row % self.group, column, rank)]);
+                }
+            }
+        }
+        out
     }
 
     /// The stored offsets in child-level lattice units, row-major (columns 1 … λ − 1).
     pub fn offsets(&self) -> Vec<DVec2> {
-        let mut out = Vec::with_capacity(self.data.len());
+        let mut out = Vec::with_capacity(self.rows * entries_per_row(self.lambda));
         for row in 0..self.rows() {
             for column in 1..self.lambda {
                 for rank in 0..column {
@@ -205,34 +241,118 @@ impl OffsetLut {
 
     /// Bytes the offsets take on disk.
     pub fn stored_bytes(&self) -> usize {
-        self.data.len() * 2
+        self.rows * entries_per_row(self.lambda) * 2
     }
 
     /// The offset of `row`, column 1 … λ (λ derived), `rank` < column.
     #[inline]
     pub fn row_offset(&self, row: usize, column: usize, rank: usize) -> DVec2 {
+        self.slot_offset(row / self.group, row % self.group, column, rank)
+    }
+
+    /// [`OffsetLut::row_offset`] of the row `member` of block `block`.
+    #[inline(always)]
+    fn slot_offset(&self, block: usize, member: usize, column: usize, rank: usize) -> DVec2 {
+        self.run(block, member, column).offset(rank)
+    }
+
+    /// Columns ⌊column⌋ and ⌊column⌋ + 1 (at most λ) of the row `member` of block `block`:
+    /// all that ranks below ⌈column⌉ read.
+    #[inline(always)]
+    fn column_pair(&self, block: usize, member: usize, column: f64) -> (Run<'_>, Run<'_>) {
+        let lo = (column as usize).clamp(1, self.lambda);
+        (self.run(block, member, lo), self.run(block, member, (lo + 1).min(self.lambda)))
+    }
+
+    /// [`between_columns`] for `rank` of the row `member` of block `block`, reading the
+    /// columns of `pair` from it and any other column from the table.
+    #[inline(always)]
+    fn between(
+        &self,
+        block: usize,
+        member: usize,
+        pair: &(Run<'_>, Run<'_>),
+        column: f64,
+        rank: usize,
+    ) -> DVec2 {
+        let (a, b) = pair;
+        between_columns(
+            column,
+            rank as u32,
+            #[inline(always)]
+            |c| match c as usize {
+                c if c == a.column => a.offset(rank),
+                c if c == b.column => b.offset(rank),
+                c => self.slot_offset(block, member, c, rank),
+            },
+        )
+    }
+
+    /// Column `column` (1 … λ) of the row `member` of block `block`.
+    #[inline(always)]
+    fn run(&self, block: usize, member: usize, column: usize) -> Run<'_> {
+        let row = block * self.group + member;
         if column >= self.lambda {
-            return self.last[row * self.lambda + rank];
+            let start = row * self.lambda;
+            return Run {
+                column,
+                fixed: &[],
+                quantum: 0.0,
+                anchor: None,
+                last: &self.last[start..start + self.lambda],
+            };
         }
-        let v = self.data[row * entries_per_row(self.lambda) + entry(column, rank)];
-        let o = DVec2::new(f64::from(v[0]), f64::from(v[1])) * self.quantum[column];
-        if column == 1 { o + self.anchor[row] } else { o }
+        let start = self.index(block, member, column, 0);
+        Run {
+            column,
+            fixed: &self.data[start..start + column],
+            quantum: self.quantum[column],
+            anchor: (column == 1).then(|| self.anchor[row]),
+            last: &[],
+        }
+    }
+
+    /// Where (column 1 … λ − 1, rank < column) of row `member` of block `block` is in `data`:
+    /// the block's start, then the columns before (`group` rows of them each), then the rows
+    /// before in the column.
+    #[inline(always)]
+    fn index(&self, block: usize, member: usize, column: usize, rank: usize) -> usize {
+        (block * entries_per_row(self.lambda) + entry(column, 0)) * self.group + member * column + rank
     }
 }
 
 impl OffsetTable for OffsetLut {
     #[inline]
     fn offset(&self, parent: ParentKey, column: u32, rank: u32) -> DVec2 {
-        self.row_offset(self.design.row(parent, self.lambda), column as usize, rank as usize)
+        let (block, member) = self.design.slot(parent);
+        self.slot_offset(block, member, column as usize, rank as usize)
     }
 
-    /// [`crate::sampling::interpolated_offset`] of every rank in `out`, from one row (computed
-    /// once): the two columns it reads are adjacent in memory.
+    /// [`crate::sampling::interpolated_offset`] of every rank in `out`, from one row (found
+    /// once): two runs of adjacent entries, one per column.
     #[inline]
     fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
-        let row = self.design.row(parent, self.lambda);
+        let (block, member) = self.design.slot(parent);
+        // The columns the first ⌈column⌉ ranks read, found once.
+        let pair = self.column_pair(block, member, column);
         for (rank, o) in out.iter_mut().enumerate() {
-            *o = between_columns(column, rank as u32, |c| self.row_offset(row, c as usize, rank));
+            *o = self.between(block, member, &pair, column, rank);
+        }
+    }
+
+    /// As [`OffsetLut::offsets_at`], the column pair found again only when a child's column
+    /// leaves the previous child's.
+    #[inline]
+    fn offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], out: &mut [DVec2]) {
+        let (block, member) = self.design.slot(parent);
+        let mut pair: Option<(Run<'_>, Run<'_>)> = None;
+        for (&(rank, column), o) in children.iter().zip(out) {
+            let lo = (column as usize).clamp(1, self.lambda);
+            let runs = match pair {
+                Some(ref p) if p.0.column == lo => p,
+                _ => pair.insert(self.column_pair(block, member, column)),
+            };
+            *o = self.between(block, member, runs, column, rank as usize);
         }
     }
 
@@ -242,19 +362,6 @@ impl OffsetTable for OffsetLut {
 
     fn name(&self) -> &str {
         &self.name
-    }
-
-    #[inline]
-    fn warm(&self, parent: ParentKey, column: f64) {
-        // `column` is an upper bound (the tile's density bound): columns ⌊column⌋/2 …
-        // ⌊column⌋ + 1 of the row, adjacent in the triangle layout.
-        let c = (column.max(1.0) as usize).clamp(2, self.lambda - 1);
-        let row = self.design.row(parent, self.lambda) * entries_per_row(self.lambda);
-        let (start, end) = (row + entry((c / 2).max(1), 0), row + entry((c + 2).min(self.lambda), 0));
-        let Some(span) = self.data.get(start..end) else { return };
-        // One byte per 64-byte line (32 entries), combined so the reads are kept.
-        let touched = span.iter().step_by(32).chain(span.last()).fold(0i8, |a, v| a ^ v[0]);
-        std::hint::black_box(touched);
     }
 }
 
@@ -273,6 +380,34 @@ fn to_fixed(steps: DVec2) -> Option<[i8; 2]> {
         (s.is_finite() && s.abs() <= MAX_STEPS).then_some(s as i8)
     };
     Some([q(steps.x)?, q(steps.y)?])
+}
+
+/// One column of one row of an [`OffsetLut`]: the offsets of ranks 0 … column − 1.
+struct Run<'a> {
+    column: usize,
+    /// Columns below λ: the fixed-point entries, in `quantum` units.
+    fixed: &'a [[i8; 2]],
+    quantum: f64,
+    /// Column 1: the start its entry is relative to.
+    anchor: Option<DVec2>,
+    /// Column λ: the derived offsets (λ of them).
+    last: &'a [DVec2],
+}
+
+impl Run<'_> {
+    /// Offset of `rank` (< column), child-level lattice units.
+    #[inline(always)]
+    fn offset(&self, rank: usize) -> DVec2 {
+        if !self.last.is_empty() {
+            return self.last[rank];
+        }
+        let v = self.fixed[rank];
+        let o = DVec2::new(f64::from(v[0]), f64::from(v[1])) * self.quantum;
+        match self.anchor {
+            Some(anchor) => o + anchor,
+            None => o,
+        }
+    }
 }
 
 /// Column λ of every row: child j of a parent sits where that child's own column-1 sample

@@ -238,23 +238,76 @@ fn batched_offsets_equal_the_interpolated_ones_bit_for_bit() {
     let none = CentroidOffsets::new(lib());
     let parents: Vec<ParentKey> = KeyDesign::Position.parents(lib()).into_iter().step_by(331).collect();
     let mut out = vec![DVec2::ZERO; lambda];
+    let bits = |v: DVec2| (v.x.to_bits(), v.y.to_bits());
     let mut differs = 0;
+    for (i, &parent) in parents.iter().enumerate() {
+        // Children each at its own column: runs of one floor, then jumps (offsets_each).
+        let children: Vec<(u32, f64)> = (0..lambda as u32)
+            .map(|j| {
+                (j, (1.0 + ((j as usize * 7 + i) % 23) as f64 * 0.37 + j as f64 * 0.5).min(lambda as f64))
+            })
+            .filter(|&(j, c)| f64::from(j) < c.ceil())
+            .collect();
+        for table in [lut as &dyn OffsetTable, &none] {
+            table.offsets_each(parent, &children, &mut out[..children.len()]);
+            for (&(j, column), o) in children.iter().zip(&out) {
+                assert_eq!(bits(*o), bits(interpolated_offset(table, parent, column, j)), "{column} {j}");
+            }
+        }
+    }
     for parent in parents {
         for step in 0..=4 * (lambda - 1) {
             let column = 1.0 + step as f64 / 4.0;
             for n in [1, lambda / 2, lambda] {
                 lut.offsets_at(parent, column, &mut out[..n]);
                 for (j, o) in out[..n].iter().enumerate() {
-                    assert_eq!(*o, interpolated_offset(lut, parent, column, j as u32), "{column} {j}");
+                    assert_eq!(
+                        bits(*o),
+                        bits(interpolated_offset(lut, parent, column, j as u32)),
+                        "{column} {j}"
+                    );
                     differs += usize::from(*o != interpolated_offset(&none, parent, column, j as u32));
                 }
                 none.offsets_at(parent, column, &mut out[..n]);
                 for (j, o) in out[..n].iter().enumerate() {
-                    assert_eq!(*o, interpolated_offset(&none, parent, column, j as u32));
+                    assert_eq!(bits(*o), bits(interpolated_offset(&none, parent, column, j as u32)));
                 }
             }
         }
     }
     // Control: the table's offsets are not the centroid table's.
     assert!(differs > 1000, "{differs}");
+}
+
+/// The in-memory block layout is invisible: for every key design, `fixed()` gives back the
+/// row-major entries a table was built from, and each row, column and rank reads its own entry
+/// (distinct values everywhere, so a misplaced entry would show).
+#[test]
+fn the_block_layout_keeps_every_entry_at_its_row_column_and_rank() {
+    let lambda = lib().subdivision().lambda() as usize;
+    let per_row = table::entries_per_row(lambda);
+    for design in KeyDesign::ALL {
+        let rows = design.rows(lib().rules().len(), lambda);
+        let data: Vec<[i8; 2]> = (0..rows * per_row)
+            .map(|i| [((i % 251) as i32 - 125) as i8, (((i / 251) % 239) as i32 - 119) as i8])
+            .collect();
+        let lut = OffsetLut::from_fixed(lib(), design, data.clone(), tiny_meta()).unwrap();
+        assert_eq!(lut.fixed(), data, "{design:?}");
+        let starts = table::column1_starts(lib(), design);
+        for row in (0..rows).step_by(97) {
+            for column in 1..lambda {
+                let q = table::quantum(lib(), column);
+                for rank in 0..column {
+                    let v = data[row * per_row + table::entry(column, rank)];
+                    let mut want = DVec2::new(f64::from(v[0]), f64::from(v[1])) * q;
+                    if column == 1 {
+                        want += starts[row];
+                    }
+                    assert_eq!(lut.row_offset(row, column, rank), want, "{design:?} {row} {column} {rank}");
+                }
+            }
+        }
+        // Control: another row's entries are not this row's.
+        assert_ne!(lut.row_offset(1, 5, 2), lut.row_offset(0, 5, 2));
+    }
 }

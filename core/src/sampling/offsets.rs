@@ -41,12 +41,6 @@ pub trait OffsetTable: Send + Sync {
     /// A short name for reports and file metadata.
     fn name(&self) -> &str;
 
-    /// Reads, and so brings into the cache, the memory that `offset(parent, c, ·)` will read
-    /// for columns c near `column` (a fractional estimate). Only a speed hint: it changes no
-    /// result. The default does nothing (a table that computes its offsets).
-    #[inline]
-    fn warm(&self, _parent: ParentKey, _column: f64) {}
-
     /// `out[j]` = [`interpolated_offset`]`(self, parent, column, j)` for j = 0 … out.len() − 1
     /// (fractional `column` ∈ [1, λ], `out.len()` ≤ λ): the offsets of one parent's children
     /// in one call, which a table answers from adjacent memory. An override must give the
@@ -55,6 +49,16 @@ pub trait OffsetTable: Send + Sync {
     fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
         for (j, o) in out.iter_mut().enumerate() {
             *o = interpolated_offset(self, parent, column, j as u32);
+        }
+    }
+
+    /// `out[i]` = [`interpolated_offset`]`(self, parent, column, rank)` for `children[i]` =
+    /// (rank, column) (`out.len()` = `children.len()`): some of one parent's children, each at
+    /// its own fractional column ∈ [1, λ]. Same contract as [`OffsetTable::offsets_at`].
+    #[inline]
+    fn offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], out: &mut [DVec2]) {
+        for (&(rank, column), o) in children.iter().zip(out) {
+            *o = interpolated_offset(self, parent, column, rank);
         }
     }
 }
@@ -77,7 +81,7 @@ pub fn interpolated_offset<T: OffsetTable + ?Sized>(
 /// ⌊column⌋ + 1; otherwise (a child at or past the rank range, emitted because lower ranks had
 /// zero density) the first column that holds the rank, at or above ⌈column⌉. The one
 /// definition every table's lookups go through.
-#[inline]
+#[inline(always)]
 pub fn between_columns(column: f64, rank: u32, at: impl Fn(u32) -> DVec2) -> DVec2 {
     // Positive: truncation is the floor.
     let lo = column as u32;
@@ -136,13 +140,13 @@ impl<T: OffsetTable + ?Sized> OffsetTable for &T {
     }
 
     #[inline]
-    fn warm(&self, parent: ParentKey, column: f64) {
-        (**self).warm(parent, column)
+    fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
+        (**self).offsets_at(parent, column, out)
     }
 
     #[inline]
-    fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
-        (**self).offsets_at(parent, column, out)
+    fn offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], out: &mut [DVec2]) {
+        (**self).offsets_each(parent, children, out)
     }
 }
 

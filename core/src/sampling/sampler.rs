@@ -31,7 +31,8 @@
 //!   An emitted child sits at c_j + offset(T's key, column, j) ([`OffsetTable`]), the offset
 //!   interpolated between columns ⌊ρ⌋ and ⌈ρ⌉ (ρ = ρ_T or ρ_j, clamped to 1..=λ; a rank that
 //!   only column ⌈ρ⌉ holds takes that column's offset); it is kept if it lies in the region
-//!   and f > 0 there.
+//!   and f > 0 there (read again only if [`Density::min_over`] of the tile's bounds disc does
+//!   not already prove it).
 //! - **Skip** a child tile whose bounds disc (all its descendants, plus the table's largest
 //!   offset) misses the region, or whose density bound s·max f·a over that disc's box is ≤ its
 //!   u (no child of it can pass its threshold then, and it cannot descend).
@@ -135,8 +136,9 @@ impl Request {
 pub struct Sample {
     /// Position in unit-square coordinates (y up).
     pub position: DVec2,
-    /// Half the local mean spacing, 1/(2·√(s·f)) at the sample, in unit-square units: the
-    /// radius of touching discs at this density.
+    /// Half the local mean spacing, 1/(2·√(s·f)) with f at the sample's tile centroid (the
+    /// density that decided its emission, read before the offset moved it), in unit-square
+    /// units: the radius of touching discs at this density.
     pub radius: f32,
     /// Level of the tile it is the sample of.
     pub level: u8,
@@ -587,27 +589,16 @@ impl<'a> Sampler<'a> {
         let mut stack = vec![start];
         let mut values = vec![0.0; self.lambda];
         let mut offsets = vec![DVec2::ZERO; self.lambda];
+        let mut picks = vec![(0, 0.0); self.lambda];
         while let Some(e) = stack.pop() {
             stats.tiles += 1;
             if self.descends(ctx, &e, stats) {
                 let from = stack.len();
                 self.push_children(ctx, &e, &mut stack, stats)?;
                 stack[from..].reverse();
-                // The children that will emit read their offsets soon: start those reads
-                // together, rather than one cache miss per child later. Their column is at
-                // most bound · scale · area (ρ of a tile below λ: it emits).
-                let area = self.levels[e.tile.level as usize + 1].area;
-                for c in &stack[from..] {
-                    let column = c.bound * ctx.scale * area;
-                    if column < self.lambda as f64 {
-                        let key =
-                            ParentKey { shape: c.tile.shape, rank: c.rank, parent_shape: c.parent_shape };
-                        ctx.offsets.warm(key, column);
-                    }
-                }
             } else {
                 stats.emitting += 1;
-                self.emit(ctx, &e, &mut values, &mut offsets, out);
+                self.emit(ctx, &e, (&mut values, &mut offsets, &mut picks), out);
             }
         }
         Ok(())
@@ -675,12 +666,8 @@ impl<'a> Sampler<'a> {
         D: Density + ?Sized,
         O: OffsetTable + ?Sized,
     {
-        let k = tile.level as usize;
-        let lv = &self.levels[k];
-        let s = tile.shape.index();
-        let centre = self.reference_unit(&tile) + complex_mul(self.centroid[s], lv.to_unit);
-        let fine = self.levels.get(k + 1).map_or(0.0, |l| l.unit);
-        let radius = self.radius[s] * lv.unit + ctx.max_offset * fine;
+        let lv = &self.levels[tile.level as usize];
+        let (centre, radius) = self.bounds_disc(ctx, &tile, self.reference_unit(&tile));
         if !ctx.region.meets_disc(centre, radius) {
             stats.culled_region += 1;
             return None;
@@ -694,13 +681,30 @@ impl<'a> Sampler<'a> {
         Some(Entry { tile, rank, parent_shape, bound })
     }
 
-    /// Emits the children of `e` that pass the threshold (`values`, `offsets`: scratch of λ).
+    /// The disc around `tile` (reference hex at `reference`, unit-square units) holding every
+    /// sample of it and of its descendants: its bounds radius plus the table's largest offset
+    /// at the level below. Centre and radius in unit-square units.
+    #[inline]
+    fn bounds_disc<D, O>(&self, ctx: &Ctx<'_, D, O>, tile: &Tile, reference: DVec2) -> (DVec2, f64)
+    where
+        D: ?Sized,
+        O: ?Sized,
+    {
+        let k = tile.level as usize;
+        let lv = &self.levels[k];
+        let s = tile.shape.index();
+        let centre = reference + complex_mul(self.centroid[s], lv.to_unit);
+        let fine = self.levels.get(k + 1).map_or(0.0, |l| l.unit);
+        (centre, self.radius[s] * lv.unit + ctx.max_offset * fine)
+    }
+
+    /// Emits the children of `e` that pass the threshold (`values`, `offsets`, `picks`: scratch
+    /// of λ each).
     fn emit<D, O>(
         &self,
         ctx: &Ctx<'_, D, O>,
         e: &Entry,
-        values: &mut [f64],
-        offsets: &mut [DVec2],
+        (values, offsets, picks): (&mut [f64], &mut [DVec2], &mut [(u32, f64)]),
         out: &mut Vec<Sample>,
     ) where
         D: Density + ?Sized,
@@ -715,15 +719,26 @@ impl<'a> Sampler<'a> {
         let s = e.tile.shape.index() * self.lambda;
         let key = ParentKey { shape: e.tile.shape, rank: e.rank, parent_shape: e.parent_shape };
         let centroid = |j: usize| base + complex_mul(self.child_centroid[s + j], to_unit);
-        // Child j with offset `offset`, f = f(c_j) (normalized).
+        // Whether the density is positive all over the tile's bounds disc (then a moved sample
+        // needs no second density read to be kept): asked once, at the first moved sample.
+        let mut positive: Option<bool> = None;
+        // Child j with offset `offset`, f = f(c_j) > 0 (normalized): kept if it lies in the
+        // region and the density is positive where the offset moved it.
         let mut emit_one = |j: usize, offset: DVec2, f: f64| {
-            let (p, f) = if offset == DVec2::ZERO {
-                (centroid(j), f)
+            let p = if offset == DVec2::ZERO {
+                centroid(j)
             } else {
                 let p = base + complex_mul(self.child_centroid[s + j] + offset, to_unit);
-                (p, ctx.normalize(ctx.density.value(p)))
+                let everywhere = *positive.get_or_insert_with(|| {
+                    let (centre, radius) = self.bounds_disc(ctx, &e.tile, base);
+                    ctx.density.min_over(&DensityRect::around(centre, radius)) > 0.0
+                });
+                if !everywhere && ctx.density.value(p) <= 0.0 {
+                    return;
+                }
+                p
             };
-            if f > 0.0 && ctx.region.contains(p) {
+            if ctx.region.contains(p) {
                 out.push(Sample {
                     position: p,
                     radius: (0.5 / (f * ctx.scale).sqrt()) as f32,
@@ -788,8 +803,10 @@ impl<'a> Sampler<'a> {
                 }
             }
             Threshold::ChildPoint => {
-                // No child with j + u ≥ the tile's bound can pass.
+                // No child with j + u ≥ the tile's bound can pass. The children that pass,
+                // with their density and column, then their offsets in one table call.
                 let reach = e.bound * per_unit;
+                let mut n = 0;
                 for j in 0..self.lambda {
                     if j as f64 + u >= reach {
                         break;
@@ -797,12 +814,14 @@ impl<'a> Sampler<'a> {
                     let f = ctx.normalize(ctx.density.value(centroid(j)));
                     let rho = f * per_unit;
                     if (j as f64) + u < rho {
-                        emit_one(
-                            j,
-                            interpolated_offset(ctx.offsets, key, rho.clamp(1.0, lambda), j as u32),
-                            f,
-                        );
+                        picks[n] = (j as u32, rho.clamp(1.0, lambda));
+                        values[n] = f;
+                        n += 1;
                     }
+                }
+                ctx.offsets.offsets_each(key, &picks[..n], &mut offsets[..n]);
+                for ((&(j, _), &offset), &f) in picks[..n].iter().zip(&offsets[..n]).zip(&values[..n]) {
+                    emit_one(j as usize, offset, f);
                 }
             }
         }

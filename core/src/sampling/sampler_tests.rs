@@ -441,3 +441,59 @@ fn a_level_limit_caps_the_levels_and_saturates_the_density() {
     let zero = Request { max_level: Some(0), ..request };
     assert!(matches!(s.sample(&cam, &offsets, &zero), Err(SampleError::ZeroMaxLevel)));
 }
+
+/// A density that forwards everything but [`Density::min_over`], which it answers `floor`
+/// (None: the trait's default, 0).
+struct Floor<'a> {
+    inner: &'a ImageDensity,
+    floor: Option<f64>,
+}
+
+impl Density for Floor<'_> {
+    fn domain(&self) -> crate::points::Domain {
+        self.inner.domain()
+    }
+    fn value(&self, p: DVec2) -> f64 {
+        self.inner.value(p)
+    }
+    fn max_over(&self, r: &crate::density::Rect) -> f64 {
+        self.inner.max_over(r)
+    }
+    fn mean_over(&self, r: &crate::density::Rect) -> f64 {
+        self.inner.mean_over(r)
+    }
+    fn min_over(&self, r: &crate::density::Rect) -> f64 {
+        self.floor.unwrap_or_else(|| self.inner.min_over(r))
+    }
+    fn integral(&self) -> f64 {
+        self.inner.integral()
+    }
+}
+
+/// The density's lower bound only saves work: with a table moving samples onto white paper
+/// (zero density), the samples are the same whether each moved one is checked by reading the
+/// density again (the default bound, 0) or skipped where the image's bound proves it positive.
+/// Control: a bound that claims positivity everywhere keeps samples where the density is 0.
+#[test]
+fn a_density_floor_skips_rereads_without_changing_the_samples() {
+    let lib = default_library();
+    let s = Sampler::new(lib).unwrap();
+    let lut = crate::lut::shipped::load("blue", lib).unwrap();
+    // Black discs on white: every disc edge cuts tiles whose offsets cross it.
+    let img = ImageDensity::from_fn(256, 256, |p| {
+        let q = (p * 6.0).fract() - DVec2::splat(0.5);
+        if q.length() < 0.3 { 1.0 } else { 0.0 }
+    })
+    .unwrap();
+    for threshold in [Threshold::ParentMean, Threshold::ChildPoint, Threshold::ParentArea] {
+        let request = Request { threshold, ..Request::count(40_000) };
+        let run = |floor| s.sample(&Floor { inner: &img, floor }, lut, &request).unwrap().samples;
+        let (reread, skipped) = (run(Some(0.0)), run(None));
+        assert!(reread.len() > 30_000, "{threshold:?}: {}", reread.len());
+        assert_eq!(reread, skipped, "{threshold:?}");
+        assert!(reread.iter().all(|x| img.value(x.position) > 0.0));
+        let lying = run(Some(1.0));
+        let on_white = lying.iter().filter(|x| img.value(x.position) == 0.0).count();
+        assert!(on_white > 20, "{threshold:?}: {on_white} samples on white");
+    }
+}
