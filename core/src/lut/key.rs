@@ -93,33 +93,13 @@ impl KeyDesign {
         }
     }
 
-    /// The row of `parent` (< [`KeyDesign::rows`]): `block · group + member` of
-    /// [`KeyDesign::slot`].
+    /// The row of `parent` (< [`KeyDesign::rows`]).
     #[inline]
     pub fn row(self, parent: ParentKey, lambda: usize) -> usize {
-        let (block, member) = self.slot(parent);
-        block * self.group(lambda) + member
-    }
-
-    /// Rows per block: λ for the designs whose row is (some shape, a rank), 1 for
-    /// [`KeyDesign::Shape`]. For [`KeyDesign::Position`] a block is the rows of one
-    /// grandparent shape, i.e. of λ siblings: a table lays a block out column by column so
-    /// that siblings reading the same column read adjacent memory.
-    #[inline]
-    pub fn group(self, lambda: usize) -> usize {
         match self {
-            KeyDesign::Shape => 1,
-            KeyDesign::ShapeRank | KeyDesign::Position => lambda,
-        }
-    }
-
-    /// The block of `parent`'s row and its place in the block (< [`KeyDesign::group`]).
-    #[inline]
-    pub fn slot(self, parent: ParentKey) -> (usize, usize) {
-        match self {
-            KeyDesign::Shape => (parent.shape.index(), 0),
-            KeyDesign::ShapeRank => (parent.shape.index(), parent.rank as usize),
-            KeyDesign::Position => (parent.parent_shape.index(), parent.rank as usize),
+            KeyDesign::Shape => parent.shape.index(),
+            KeyDesign::ShapeRank => parent.shape.index() * lambda + parent.rank as usize,
+            KeyDesign::Position => parent.parent_shape.index() * lambda + parent.rank as usize,
         }
     }
 

@@ -1,14 +1,12 @@
-//! The in-memory offset table: fixed-point offsets per row, rank-range column and rank.
+//! The in-memory offset table: fixed-point offsets per row, rank-range column and rank, laid
+//! out as the files store them (row, then column, then rank), so the children of one emitting
+//! tile, which read columns ⌊ρ⌋ and ⌊ρ⌋ + 1 of its row, read one run of adjacent bytes.
 //!
-//! # Layout
-//!
-//! Files store the offsets row by row ([`OffsetLut::fixed`]). In memory the rows are grouped
-//! in blocks of [`KeyDesign::group`] rows (for the position key: the λ siblings under one
-//! grandparent shape), and a block is laid out column by column, then row, then rank. An
-//! emitting tile reads two adjacent columns of its row; its siblings, emitting next at nearly
-//! the same density, read the same columns of the neighbouring rows, which are now the next
-//! bytes (with row-major storage every sibling was a different 1.3 kB row of a 20 MB table:
-//! a cache miss each).
+//! Measured against a layout that puts the λ sibling rows' entries of each column next to each
+//! other (so siblings at nearly the same density share cache lines): no difference beyond the
+//! noise of `trihex bench --lut blue --reps 11 --sizes 1e5,1e6 --no-sparse` (parent-mean with
+//! table over without, 10⁶ points: 0.59–0.94 with it, 0.55–0.88 without, uniform and three
+//! images), so the simpler layout stays.
 
 use super::key::KeyDesign;
 use crate::DVec2;
@@ -90,13 +88,7 @@ pub enum TableError {
 pub struct OffsetLut {
     design: KeyDesign,
     lambda: usize,
-    /// Rows of the key design.
-    rows: usize,
-    /// Rows per block ([`KeyDesign::group`]).
-    group: usize,
-    /// Fixed-point offsets (x, y) from the start, in q_r, in the block layout of the
-    /// [module docs](self) ([`OffsetLut::index`]; whole blocks, the rows past the last one
-    /// zero).
+    /// rows × [`entries_per_row`] fixed-point offsets (x, y) from the start, in q_r.
     data: Vec<[i8; 2]>,
     /// Per column 0 … λ − 1: q_r (index 0 unused).
     quantum: Vec<f64>,
@@ -125,14 +117,10 @@ impl OffsetLut {
         }
         let quantum = (0..lambda).map(|c| if c == 0 { 0.0 } else { quantum(library, c) }).collect();
         let anchor = column1_starts(library, design);
-        let group = design.group(lambda);
-        let mut blocked = vec![[0i8; 2]; rows.div_ceil(group) * group * per_row];
         let mut lut = OffsetLut {
             design,
             lambda,
-            rows,
-            group,
-            data: Vec::new(),
+            data,
             quantum,
             anchor,
             last: Vec::new(),
@@ -140,14 +128,6 @@ impl OffsetLut {
             name: if meta.target.is_empty() { design.name().to_string() } else { meta.target.clone() },
             meta,
         };
-        for (row, stored) in data.chunks_exact(per_row).enumerate() {
-            for column in 1..lambda {
-                for rank in 0..column {
-                    blocked[lut.index(row / group, row % group, column, rank)] = stored[entry(column, rank)];
-                }
-            }
-        }
-        lut.data = blocked;
         lut.last = derive_last_column(library, &lut);
         let mut max: f64 = lut.last.iter().map(|v| v.length()).fold(0.0, f64::max);
         for row in 0..rows {
@@ -204,26 +184,17 @@ impl OffsetLut {
 
     /// Number of rows.
     pub fn rows(&self) -> usize {
-        self.rows
+        self.data.len() / entries_per_row(self.lambda)
     }
 
-    /// The fixed-point offsets as files store them: row-major, each row columns 1 … λ − 1 and
-    /// ranks below the column ([`entry`]).
-    pub fn fixed(&self) -> Vec<[i8; 2]> {
-        let mut out = Vec::with_capacity(self.rows * entries_per_row(self.lambda));
-        for row in 0..self.rows {
-            for column in 1..self.lambda {
-                for rank in 0..column {
-                    out.push(self.data[self.index(row / self.group, row % self.group, column, rank)]);
-                }
-            }
-        }
-        out
+    /// The stored fixed-point offsets, row-major.
+    pub fn fixed(&self) -> &[[i8; 2]] {
+        &self.data
     }
 
     /// The stored offsets in child-level lattice units, row-major (columns 1 … λ − 1).
     pub fn offsets(&self) -> Vec<DVec2> {
-        let mut out = Vec::with_capacity(self.rows * entries_per_row(self.lambda));
+        let mut out = Vec::with_capacity(self.data.len());
         for row in 0..self.rows() {
             for column in 1..self.lambda {
                 for rank in 0..column {
@@ -241,40 +212,27 @@ impl OffsetLut {
 
     /// Bytes the offsets take on disk.
     pub fn stored_bytes(&self) -> usize {
-        self.rows * entries_per_row(self.lambda) * 2
+        self.data.len() * 2
     }
 
     /// The offset of `row`, column 1 … λ (λ derived), `rank` < column.
     #[inline]
     pub fn row_offset(&self, row: usize, column: usize, rank: usize) -> DVec2 {
-        self.slot_offset(row / self.group, row % self.group, column, rank)
+        self.run(row, column).offset(rank)
     }
 
-    /// [`OffsetLut::row_offset`] of the row `member` of block `block`.
+    /// Columns ⌊column⌋ and ⌊column⌋ + 1 (at most λ) of `row`: all that ranks below
+    /// ⌈column⌉ read.
     #[inline(always)]
-    fn slot_offset(&self, block: usize, member: usize, column: usize, rank: usize) -> DVec2 {
-        self.run(block, member, column).offset(rank)
-    }
-
-    /// Columns ⌊column⌋ and ⌊column⌋ + 1 (at most λ) of the row `member` of block `block`:
-    /// all that ranks below ⌈column⌉ read.
-    #[inline(always)]
-    fn column_pair(&self, block: usize, member: usize, column: f64) -> (Run<'_>, Run<'_>) {
+    fn column_pair(&self, row: usize, column: f64) -> (Run<'_>, Run<'_>) {
         let lo = (column as usize).clamp(1, self.lambda);
-        (self.run(block, member, lo), self.run(block, member, (lo + 1).min(self.lambda)))
+        (self.run(row, lo), self.run(row, (lo + 1).min(self.lambda)))
     }
 
-    /// [`between_columns`] for `rank` of the row `member` of block `block`, reading the
-    /// columns of `pair` from it and any other column from the table.
+    /// [`between_columns`] for `rank` of `row`, reading the columns of `pair` from it and any
+    /// other column from the table.
     #[inline(always)]
-    fn between(
-        &self,
-        block: usize,
-        member: usize,
-        pair: &(Run<'_>, Run<'_>),
-        column: f64,
-        rank: usize,
-    ) -> DVec2 {
+    fn between(&self, row: usize, pair: &(Run<'_>, Run<'_>), column: f64, rank: usize) -> DVec2 {
         let (a, b) = pair;
         between_columns(
             column,
@@ -283,15 +241,14 @@ impl OffsetLut {
             |c| match c as usize {
                 c if c == a.column => a.offset(rank),
                 c if c == b.column => b.offset(rank),
-                c => self.slot_offset(block, member, c, rank),
+                c => self.row_offset(row, c, rank),
             },
         )
     }
 
-    /// Column `column` (1 … λ) of the row `member` of block `block`.
+    /// Column `column` (1 … λ) of `row`.
     #[inline(always)]
-    fn run(&self, block: usize, member: usize, column: usize) -> Run<'_> {
-        let row = block * self.group + member;
+    fn run(&self, row: usize, column: usize) -> Run<'_> {
         if column >= self.lambda {
             let start = row * self.lambda;
             return Run {
@@ -302,7 +259,7 @@ impl OffsetLut {
                 last: &self.last[start..start + self.lambda],
             };
         }
-        let start = self.index(block, member, column, 0);
+        let start = row * entries_per_row(self.lambda) + entry(column, 0);
         Run {
             column,
             fixed: &self.data[start..start + column],
@@ -311,32 +268,23 @@ impl OffsetLut {
             last: &[],
         }
     }
-
-    /// Where (column 1 … λ − 1, rank < column) of row `member` of block `block` is in `data`:
-    /// the block's start, then the columns before (`group` rows of them each), then the rows
-    /// before in the column.
-    #[inline(always)]
-    fn index(&self, block: usize, member: usize, column: usize, rank: usize) -> usize {
-        (block * entries_per_row(self.lambda) + entry(column, 0)) * self.group + member * column + rank
-    }
 }
 
 impl OffsetTable for OffsetLut {
     #[inline]
     fn offset(&self, parent: ParentKey, column: u32, rank: u32) -> DVec2 {
-        let (block, member) = self.design.slot(parent);
-        self.slot_offset(block, member, column as usize, rank as usize)
+        self.row_offset(self.design.row(parent, self.lambda), column as usize, rank as usize)
     }
 
     /// [`crate::sampling::interpolated_offset`] of every rank in `out`, from one row (found
     /// once): two runs of adjacent entries, one per column.
     #[inline]
     fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
-        let (block, member) = self.design.slot(parent);
+        let row = self.design.row(parent, self.lambda);
         // The columns the first ⌈column⌉ ranks read, found once.
-        let pair = self.column_pair(block, member, column);
+        let pair = self.column_pair(row, column);
         for (rank, o) in out.iter_mut().enumerate() {
-            *o = self.between(block, member, &pair, column, rank);
+            *o = self.between(row, &pair, column, rank);
         }
     }
 
@@ -344,15 +292,15 @@ impl OffsetTable for OffsetLut {
     /// leaves the previous child's.
     #[inline]
     fn offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], out: &mut [DVec2]) {
-        let (block, member) = self.design.slot(parent);
+        let row = self.design.row(parent, self.lambda);
         let mut pair: Option<(Run<'_>, Run<'_>)> = None;
         for (&(rank, column), o) in children.iter().zip(out) {
             let lo = (column as usize).clamp(1, self.lambda);
             let runs = match pair {
                 Some(ref p) if p.0.column == lo => p,
-                _ => pair.insert(self.column_pair(block, member, column)),
+                _ => pair.insert(self.column_pair(row, column)),
             };
-            *o = self.between(block, member, runs, column, rank as usize);
+            *o = self.between(row, runs, column, rank as usize);
         }
     }
 

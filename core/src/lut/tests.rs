@@ -279,11 +279,11 @@ fn batched_offsets_equal_the_interpolated_ones_bit_for_bit() {
     assert!(differs > 1000, "{differs}");
 }
 
-/// The in-memory block layout is invisible: for every key design, `fixed()` gives back the
-/// row-major entries a table was built from, and each row, column and rank reads its own entry
-/// (distinct values everywhere, so a misplaced entry would show).
+/// For every key design, `fixed()` gives back the entries a table was built from, and each
+/// row, column and rank reads its own entry through the column runs (distinct values
+/// everywhere, so a misplaced entry would show).
 #[test]
-fn the_block_layout_keeps_every_entry_at_its_row_column_and_rank() {
+fn every_entry_is_read_at_its_row_column_and_rank() {
     let lambda = lib().subdivision().lambda() as usize;
     let per_row = table::entries_per_row(lambda);
     for design in KeyDesign::ALL {
