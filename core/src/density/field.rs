@@ -55,6 +55,11 @@ impl Rect {
     pub fn contains(&self, p: DVec2) -> bool {
         p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
     }
+
+    /// Whether every point of it (boundary included) lies in the half-open domain `d`.
+    pub fn lies_in(&self, d: Domain) -> bool {
+        d.contains(self.min) && d.contains(self.max)
+    }
 }
 
 /// A density ρ ≥ 0 on a domain, in arbitrary units (samplers scale it to a requested count).

@@ -255,7 +255,7 @@ impl Density for ImageDensity {
     }
 
     fn min_over(&self, r: &Rect) -> f64 {
-        if !(self.domain.contains(r.min) && self.domain.contains(r.max)) {
+        if !r.lies_in(self.domain) {
             return 0.0;
         }
         f64::from(self.mip.min_over(&self.pixel_rect(r)))

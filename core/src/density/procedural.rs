@@ -172,7 +172,7 @@ impl Density for Procedural {
     /// Exact for constant, ramp and Gaussian (the value at the farthest corner from the
     /// centre); 0 for the Julia set, and for a rectangle not inside the unit square.
     fn min_over(&self, r: &Rect) -> f64 {
-        if !(Domain::UNIT.contains(r.min) && Domain::UNIT.contains(r.max)) {
+        if !r.lies_in(Domain::UNIT) {
             return 0.0;
         }
         match *self {
@@ -282,8 +282,7 @@ mod tests {
                 let a = DVec2::new(rng.random_range(-0.2..1.0), rng.random_range(-0.2..1.0));
                 let r = Rect::new(a, a + DVec2::new(rng.random_range(0.0..0.5), rng.random_range(0.0..0.5)));
                 let (m, low) = (d.max_over(&r), d.min_over(&r));
-                let inside = Domain::UNIT.contains(r.min) && Domain::UNIT.contains(r.max);
-                assert!(low >= 0.0 && (inside || low == 0.0), "{text}: {r:?} floor {low}");
+                assert!(low >= 0.0 && (r.lies_in(Domain::UNIT) || low == 0.0), "{text}: {r:?} floor {low}");
                 for _ in 0..50 {
                     let p =
                         DVec2::new(rng.random_range(r.min.x..=r.max.x), rng.random_range(r.min.y..=r.max.y));

@@ -221,11 +221,16 @@ impl OffsetLut {
         self.run(row, column).offset(rank)
     }
 
-    /// Columns ⌊column⌋ and ⌊column⌋ + 1 (at most λ) of `row`: all that ranks below
-    /// ⌈column⌉ read.
+    /// ⌊column⌋ within 1 … λ: the lower column of the pair a fractional `column` reads.
     #[inline(always)]
-    fn column_pair(&self, row: usize, column: f64) -> (Run<'_>, Run<'_>) {
-        let lo = (column as usize).clamp(1, self.lambda);
+    fn lower_column(&self, column: f64) -> usize {
+        (column as usize).clamp(1, self.lambda)
+    }
+
+    /// Columns `lo` and `lo` + 1 (at most λ) of `row`: all that ranks below ⌈column⌉ read,
+    /// for a `column` whose [`OffsetLut::lower_column`] is `lo`.
+    #[inline(always)]
+    fn column_pair(&self, row: usize, lo: usize) -> (Run<'_>, Run<'_>) {
         (self.run(row, lo), self.run(row, (lo + 1).min(self.lambda)))
     }
 
@@ -249,24 +254,18 @@ impl OffsetLut {
     /// Column `column` (1 … λ) of `row`.
     #[inline(always)]
     fn run(&self, row: usize, column: usize) -> Run<'_> {
-        if column >= self.lambda {
+        let entries = if column >= self.lambda {
             let start = row * self.lambda;
-            return Run {
-                column,
-                fixed: &[],
-                quantum: 0.0,
-                anchor: None,
-                last: &self.last[start..start + self.lambda],
-            };
-        }
-        let start = row * entries_per_row(self.lambda) + entry(column, 0);
-        Run {
-            column,
-            fixed: &self.data[start..start + column],
-            quantum: self.quantum[column],
-            anchor: (column == 1).then(|| self.anchor[row]),
-            last: &[],
-        }
+            Entries::Derived(&self.last[start..start + self.lambda])
+        } else {
+            let start = row * entries_per_row(self.lambda) + entry(column, 0);
+            Entries::Stored {
+                fixed: &self.data[start..start + column],
+                quantum: self.quantum[column],
+                anchor: (column == 1).then(|| self.anchor[row]),
+            }
+        };
+        Run { column, entries }
     }
 }
 
@@ -282,7 +281,7 @@ impl OffsetTable for OffsetLut {
     fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
         let row = self.design.row(parent, self.lambda);
         // The columns the first ⌈column⌉ ranks read, found once.
-        let pair = self.column_pair(row, column);
+        let pair = self.column_pair(row, self.lower_column(column));
         for (rank, o) in out.iter_mut().enumerate() {
             *o = self.between(row, &pair, column, rank);
         }
@@ -295,10 +294,10 @@ impl OffsetTable for OffsetLut {
         let row = self.design.row(parent, self.lambda);
         let mut pair: Option<(Run<'_>, Run<'_>)> = None;
         for (&(rank, column), o) in children.iter().zip(out) {
-            let lo = (column as usize).clamp(1, self.lambda);
+            let lo = self.lower_column(column);
             let runs = match pair {
                 Some(ref p) if p.0.column == lo => p,
-                _ => pair.insert(self.column_pair(row, column)),
+                _ => pair.insert(self.column_pair(row, lo)),
             };
             *o = self.between(row, runs, column, rank as usize);
         }
@@ -333,27 +332,32 @@ fn to_fixed(steps: DVec2) -> Option<[i8; 2]> {
 /// One column of one row of an [`OffsetLut`]: the offsets of ranks 0 … column − 1.
 struct Run<'a> {
     column: usize,
-    /// Columns below λ: the fixed-point entries, in `quantum` units.
-    fixed: &'a [[i8; 2]],
-    quantum: f64,
-    /// Column 1: the start its entry is relative to.
-    anchor: Option<DVec2>,
-    /// Column λ: the derived offsets (λ of them).
-    last: &'a [DVec2],
+    entries: Entries<'a>,
+}
+
+/// Where a [`Run`]'s offsets come from.
+enum Entries<'a> {
+    /// Columns below λ: fixed-point entries in `quantum` units, relative to `anchor` in
+    /// column 1 and to the child's centroid otherwise.
+    Stored { fixed: &'a [[i8; 2]], quantum: f64, anchor: Option<DVec2> },
+    /// Column λ: the offsets derived from the children's column 1, child-level lattice units.
+    Derived(&'a [DVec2]),
 }
 
 impl Run<'_> {
     /// Offset of `rank` (< column), child-level lattice units.
     #[inline(always)]
     fn offset(&self, rank: usize) -> DVec2 {
-        if !self.last.is_empty() {
-            return self.last[rank];
-        }
-        let v = self.fixed[rank];
-        let o = DVec2::new(f64::from(v[0]), f64::from(v[1])) * self.quantum;
-        match self.anchor {
-            Some(anchor) => o + anchor,
-            None => o,
+        match self.entries {
+            Entries::Derived(last) => last[rank],
+            Entries::Stored { fixed, quantum, anchor } => {
+                let v = fixed[rank];
+                let o = DVec2::new(f64::from(v[0]), f64::from(v[1])) * quantum;
+                match anchor {
+                    Some(anchor) => o + anchor,
+                    None => o,
+                }
+            }
         }
     }
 }
