@@ -18,11 +18,17 @@ pub fn shared_dir() -> PathBuf {
 
 /// Path of the `trihex` binary, built once per test process with the same cargo and profile
 /// as the tests (cargo does not build other packages' binaries for a test run by itself).
+///
+/// The build asks for the workspace's binaries *and tests*, as `cargo test --workspace` does:
+/// cargo resolves dependency features per command (dev-dependencies only count when tests
+/// are built), so a plain `cargo build -p trihex-app` would compile much of the dependency
+/// tree a second time with other features. This way, after `cargo test --workspace`, only
+/// the binary itself is compiled.
 pub fn trihex_bin() -> &'static Path {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
     BIN.get_or_init(|| {
         let status = Command::new(env!("CARGO"))
-            .args(["build", "--quiet", "-p", "trihex-app", "--bin", "trihex"])
+            .args(["build", "--quiet", "--workspace", "--bins", "--tests"])
             .current_dir(workspace_root())
             .status()
             .expect("cargo can be started");

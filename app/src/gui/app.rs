@@ -110,14 +110,20 @@ impl TrihexApp {
 
     /// The app with `settings`; `dialogs` offers native file dialogs.
     pub fn with_settings(ctx: &egui::Context, settings: Settings, dialogs: bool) -> TrihexApp {
-        let wake = ctx.clone();
+        let ctx = ctx.clone();
+        TrihexApp::with_wake(settings, dialogs, move || ctx.request_repaint())
+    }
+
+    /// The app with `settings`, whose background worker calls `wake` whenever a reply is
+    /// ready (the event loop's repaint request; the tests route it to their harness).
+    pub fn with_wake(settings: Settings, dialogs: bool, wake: impl Fn() + Send + 'static) -> TrihexApp {
         let path_text = match &settings.source {
             ImageSource::File(p) => p.display().to_string(),
             ImageSource::Default => String::new(),
         };
         TrihexApp {
             settings,
-            worker: Worker::start(move || wake.request_repaint()),
+            worker: Worker::start(wake),
             canvas: Canvas::default(),
             stipples: None,
             view_stipples: None,
@@ -555,6 +561,18 @@ impl TrihexApp {
 
 impl eframe::App for TrihexApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.show(ui);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(storage, STORAGE_KEY, &self.settings);
+    }
+}
+
+impl TrihexApp {
+    /// One frame of the whole window in `ui` (the root of the viewport); the app needs
+    /// nothing of eframe's frame.
+    pub fn show(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.take_replies();
         self.dropped(&ctx);
@@ -747,10 +765,6 @@ impl eframe::App for TrihexApp {
         if self.worker.progress().is_some() {
             ctx.request_repaint_after(Duration::from_millis(100));
         }
-    }
-
-    fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(storage, STORAGE_KEY, &self.settings);
     }
 }
 

@@ -1,6 +1,7 @@
 //! kittest tests that drive the real app by its labels (no display needed).
 
 use std::path::Path;
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 use egui::accesskit::Role;
@@ -18,11 +19,25 @@ const TIMEOUT: Duration = Duration::from_secs(180);
 /// accessibility tree puts a widget, which does not follow the panel's scrolling). kittest's automatic accessibility check (every input widget has a
 /// name) runs when the first frames settle, which for this app depends on how fast the first
 /// sampling arrives; the tests call [`Harness::check_accessibility`] at fixed points instead.
+///
+/// The app runs through [`TrihexApp::show`] rather than as an `eframe::App`: kittest's eframe
+/// support would build eframe with the platform accessibility adapter (AT-SPI over D-Bus, some
+/// sixty crates) for these tests alone. The worker's wake-ups reach the harness's context.
 fn harness(settings: Settings) -> Harness<'static, TrihexApp> {
+    let harness_ctx: Arc<OnceLock<egui::Context>> = Arc::default();
+    let wake = harness_ctx.clone();
+    let app = TrihexApp::with_wake(settings, false, move || {
+        if let Some(ctx) = wake.get() {
+            ctx.request_repaint();
+        }
+    });
     Harness::builder()
-        .with_size([1280.0, 1100.0])
+        .with_size([1296.0, 1116.0])
         .with_accessibility_check(false)
-        .build_eframe(move |cc| TrihexApp::with_settings(&cc.egui_ctx, settings, false))
+        .with_context_setup(move |ctx| {
+            harness_ctx.get_or_init(|| ctx.clone());
+        })
+        .build_ui_state(|ui, app: &mut TrihexApp| app.show(ui), app)
 }
 
 /// Small, fast settings: 3000 dots.

@@ -1,17 +1,17 @@
 //! Offset-table files (`.thl`): an [`OffsetLut`] as a versioned little-endian binary file with
 //! a checksum, tied to the rule library it was baked for.
 //!
-//! # Layout (format version 1)
+//! # Layout (format version 2)
 //!
 //! ```text
 //! offset   size          field
 //! 0        8             magic b"TRIHEXLT"
-//! 8        4             format version (u32) = 1
+//! 8        4             format version (u32) = 2
 //! 12       4             λ (u32)
 //! 16       4             m, polyhex size (u32)
 //! 20       4             S, shape count (u32)
 //! 24       4             CRC-32 of the rule library's file encoding (library_file::encode)
-//! 28       1             key design tag (0 shape, 1 position)
+//! 28       1             key design tag (0 shape, 1 position, 2 shape-rank)
 //! 29       3             zero
 //! 32       4             rows R (u32) = the design's row count for (S, λ)
 //! 36       4             entries per row E (u32) = λ(λ−1)/2
@@ -19,15 +19,26 @@
 //! 48       8             bake seed (u64)
 //! 56       4             metadata length M (u32, ≤ 65 536)
 //! 60       M             metadata, UTF-8 "key=value" lines: target, optimizer, params, version
-//! 60+M     2·R·E         offsets, row-major, column 1 … λ−1, rank < column: x i8, y i8
-//!                        (steps of q_r from the start position, see table::quantum)
+//! 60+M     4             distinct rows U (u32, 1 ≤ U ≤ R)
+//! 64+M     4·R           per row, the index (u32 < U) of its content among the distinct rows
+//! 64+M+4R  2·U·E         the distinct rows, in order of first use, each column 1 … λ−1,
+//!                        rank < column: x i8, y i8 (steps of q_r from the start position,
+//!                        see table::quantum)
 //! end−4    4             CRC-32 (IEEE) of every byte before it
 //! ```
 //!
+//! Rows with the same content are stored once: a fine key has many rows that its bake's
+//! window saw too rarely to move from the coarser key's start (about a third of the
+//! position-key rows of the shipped `blue`), and the format keeps them from taking space
+//! twice. Version 1 (the same header, then the R rows themselves, no index) is still read.
+//!
 //! [`decode`] checks the magic, the version, the header against the library (λ, m, S and the
 //! library checksum: a table baked for other rules is refused), the length the header calls
-//! for (before allocating), the checksum, then the metadata. The encoding is canonical.
+//! for (before allocating), the checksum, then the metadata and the row index (every index
+//! in range, distinct rows numbered in order of first use, no two alike). The encoding is
+//! canonical: decoding then encoding gives the same bytes.
 
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use super::key::KeyDesign;
@@ -37,8 +48,10 @@ use crate::tiling::library_file::encode as encode_library;
 
 /// Magic bytes opening a table file.
 pub const MAGIC: &[u8; 8] = b"TRIHEXLT";
-/// The format version this build writes and reads.
-pub const VERSION: u32 = 1;
+/// The format version this build writes.
+pub const VERSION: u32 = 2;
+/// The oldest format version this build reads (version 1: no row index).
+pub const OLDEST_VERSION: u32 = 1;
 /// Bytes before the metadata.
 const HEADER: usize = 60;
 /// Largest metadata block.
@@ -59,7 +72,7 @@ pub enum LutFileError {
     #[error("not a trihex offset table (bad magic bytes)")]
     Magic,
     /// A format version this build does not read.
-    #[error("offset table format version {found}, this build reads version {VERSION}")]
+    #[error("offset table format version {found}, this build reads versions {OLDEST_VERSION} to {VERSION}")]
     Version {
         /// The file's version.
         found: u32,
@@ -129,8 +142,15 @@ pub fn encode(library: &RuleLibrary, lut: &OffsetLut) -> Vec<u8> {
     out.extend_from_slice(&lut.meta().seed.to_le_bytes());
     out.extend_from_slice(&(meta.len() as u32).to_le_bytes());
     out.extend_from_slice(meta.as_bytes());
-    for v in lut.fixed() {
-        out.extend_from_slice(&[v[0] as u8, v[1] as u8]);
+    let (index, distinct) = distinct_rows(lut.fixed(), entries_per_row(lambda as usize));
+    out.extend_from_slice(&(distinct.len() as u32).to_le_bytes());
+    for i in index {
+        out.extend_from_slice(&i.to_le_bytes());
+    }
+    for row in distinct {
+        for v in row {
+            out.extend_from_slice(&[v[0] as u8, v[1] as u8]);
+        }
     }
     let crc = crc32fast::hash(&out);
     out.extend_from_slice(&crc.to_le_bytes());
@@ -148,7 +168,7 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
     let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().expect("4 bytes"));
     let u64_at = |o: usize| u64::from_le_bytes(bytes[o..o + 8].try_into().expect("8 bytes"));
     let version = u32_at(8);
-    if version != VERSION {
+    if !(OLDEST_VERSION..=VERSION).contains(&version) {
         return Err(LutFileError::Version { found: version });
     }
     let lambda = library.subdivision().lambda();
@@ -184,7 +204,22 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
     if meta_len > MAX_META {
         return Err(LutFileError::Field { field: "metadata length", value: meta_len as u64 });
     }
-    let expected = HEADER + meta_len + 2 * rows * per_row + 4;
+    let body_start = HEADER + meta_len;
+    // Version 1: the rows themselves; version 2: U, the row index, the distinct rows.
+    let (index_start, distinct) = if version == 1 {
+        (body_start, rows)
+    } else {
+        if bytes.len() < body_start + 4 {
+            return Err(LutFileError::Length { got: bytes.len(), expected: body_start + 8 });
+        }
+        let distinct = u32_at(body_start) as usize;
+        if distinct == 0 || distinct > rows {
+            return Err(LutFileError::Field { field: "distinct rows", value: distinct as u64 });
+        }
+        (body_start + 4, distinct)
+    };
+    let rows_start = if version == 1 { index_start } else { index_start + 4 * rows };
+    let expected = rows_start + 2 * distinct * per_row + 4;
     if bytes.len() != expected {
         return Err(LutFileError::Length { got: bytes.len(), expected });
     }
@@ -198,9 +233,58 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
         .map_err(|e| LutFileError::Meta(format!("not UTF-8: {e}")))?;
     let mut meta = parse_meta(text)?;
     meta.seed = seed;
-    let data =
-        bytes[HEADER + meta_len..expected - 4].chunks_exact(2).map(|c| [c[0] as i8, c[1] as i8]).collect();
+    let stored_rows: Vec<&[u8]> = bytes[rows_start..expected - 4].chunks_exact(2 * per_row).collect();
+    let index: Vec<usize> = if version == 1 {
+        (0..rows).collect()
+    } else {
+        let index: Vec<usize> = (0..rows).map(|r| u32_at(index_start + 4 * r) as usize).collect();
+        check_row_index(&index, &stored_rows)?;
+        index
+    };
+    let mut data = Vec::with_capacity(rows * per_row);
+    for i in index {
+        data.extend(stored_rows[i].chunks_exact(2).map(|c| [c[0] as i8, c[1] as i8]));
+    }
     Ok(OffsetLut::from_fixed(library, design, data, meta)?)
+}
+
+/// The rows of `data` (`per_row` entries each) as an index per row into the distinct rows,
+/// numbered in order of first use.
+fn distinct_rows(data: &[[i8; 2]], per_row: usize) -> (Vec<u32>, Vec<&[[i8; 2]]>) {
+    let mut seen: HashMap<&[[i8; 2]], u32> = HashMap::new();
+    let mut distinct = Vec::new();
+    let index = data
+        .chunks_exact(per_row)
+        .map(|row| {
+            *seen.entry(row).or_insert_with(|| {
+                distinct.push(row);
+                distinct.len() as u32 - 1
+            })
+        })
+        .collect();
+    (index, distinct)
+}
+
+/// Refuses a row index that [`distinct_rows`] would not have written: an index out of
+/// range, distinct rows not numbered in order of first use, or two distinct rows alike.
+fn check_row_index(index: &[usize], stored: &[&[u8]]) -> Result<(), LutFileError> {
+    let mut next = 0;
+    for &i in index {
+        if i > next || i >= stored.len() {
+            return Err(LutFileError::Field { field: "row index", value: i as u64 });
+        }
+        if i == next {
+            next += 1;
+        }
+    }
+    if next != stored.len() {
+        return Err(LutFileError::Field { field: "distinct rows (unused)", value: stored.len() as u64 });
+    }
+    let mut seen = HashSet::with_capacity(stored.len());
+    if let Some(dup) = stored.iter().position(|row| !seen.insert(*row)) {
+        return Err(LutFileError::Field { field: "distinct row (repeated)", value: dup as u64 });
+    }
+    Ok(())
 }
 
 /// Writes `lut` to `path` atomically (temporary name, then rename).

@@ -18,7 +18,8 @@
 //! GBN optimizer itself     0.0002/3.81 (every N)
 //! ```
 //!
-//! \* 8 156 of its 15 059 rows occur (10.9 MB if stored compactly). † Shape stage and
+//! Sizes are decoded (every row); a format-2 file stores each distinct row once (the shipped
+//! position table: 12.9 MB). \* 8 156 of its 15 059 rows occur (10.9 MB if stored compactly). † Shape stage and
 //! shape-rank stage at 40 000 parents each (835 s + 769 s) while another build ran; r = 9 and
 //! 27: 0.0090/2.06 and 0.0074/2.46.
 //!

@@ -120,6 +120,10 @@ mod tests {
             let table = load(name, default).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(table.lambda(), 37, "{name}");
             assert!(about(name).is_some());
+            // Stored in the current format, canonically (what `trihex bake` writes).
+            let stored = bytes(name).unwrap();
+            assert_eq!(stored[8..12], crate::lut::file::VERSION.to_le_bytes(), "{name}: format version");
+            assert!(crate::lut::encode(default, table) == stored, "{name}: not canonical");
         }
         // Controls: another tiling, an unknown name, and the bytes of a damaged copy.
         let other = library(LibraryKey { lambda: 19, ..LibraryKey::default() }).unwrap();

@@ -311,3 +311,116 @@ fn every_entry_is_read_at_its_row_column_and_rank() {
         assert_ne!(lut.row_offset(1, 5, 2), lut.row_offset(0, 5, 2));
     }
 }
+
+/// A table whose rows repeat: row r holds the content of row r mod 5 (position key, 15 059
+/// rows, 5 distinct), each distinct row's entries distinct from the others'.
+fn repeating_table() -> OffsetLut {
+    let lambda = lib().subdivision().lambda() as usize;
+    let per_row = table::entries_per_row(lambda);
+    let rows = KeyDesign::Position.rows(lib().rules().len(), lambda);
+    let data: Vec<[i8; 2]> = (0..rows * per_row)
+        .map(|i| {
+            let (row, e) = (i / per_row % 5, i % per_row);
+            [((e % 200) as i32 - 100) as i8, (row as i32 * 20 - 50 + (e / 200) as i32) as i8]
+        })
+        .collect();
+    OffsetLut::from_fixed(lib(), KeyDesign::Position, data, tiny_meta()).unwrap()
+}
+
+/// Offsets of the metadata's end and of the distinct rows in a version-2 file of `lut`.
+fn body_offsets(bytes: &[u8], lut: &OffsetLut) -> (usize, usize) {
+    let meta_len = u32::from_le_bytes(bytes[56..60].try_into().unwrap()) as usize;
+    let body = 60 + meta_len;
+    (body, body + 4 + 4 * lut.rows())
+}
+
+/// Rewrites the trailing CRC-32 so that only the structural checks can refuse `bytes`.
+fn reseal(bytes: &mut [u8]) {
+    let n = bytes.len() - 4;
+    let crc = crc32fast::hash(&bytes[..n]);
+    bytes[n..].copy_from_slice(&crc.to_le_bytes());
+}
+
+#[test]
+fn repeated_rows_are_stored_once_and_read_back_whole() {
+    let lut = repeating_table();
+    let per_row = table::entries_per_row(lut.lambda());
+    let bytes = encode(lib(), &lut);
+    let (body, rows_start) = body_offsets(&bytes, &lut);
+    assert_eq!(u32::from_le_bytes(bytes[body..body + 4].try_into().unwrap()), 5);
+    assert_eq!(bytes.len(), rows_start + 5 * 2 * per_row + 4, "five distinct rows stored");
+    let back = decode(lib(), &bytes).unwrap();
+    assert_eq!(back, lut);
+    assert_eq!(encode(lib(), &back), bytes, "canonical");
+    // Control: a table without repeats stores every row.
+    let rows = KeyDesign::Shape.rows(lib().rules().len(), lut.lambda());
+    let data: Vec<[i8; 2]> = (0..rows * per_row)
+        .map(|i| [((i % 251) as i32 - 125) as i8, (((i / 251) % 239) as i32 - 119) as i8])
+        .collect();
+    let unique = OffsetLut::from_fixed(lib(), KeyDesign::Shape, data, tiny_meta()).unwrap();
+    let whole = encode(lib(), &unique);
+    let (body, _) = body_offsets(&whole, &unique);
+    assert_eq!(u32::from_le_bytes(whole[body..body + 4].try_into().unwrap()) as usize, rows);
+    assert_eq!(decode(lib(), &whole).unwrap(), unique);
+}
+
+#[test]
+fn a_damaged_row_index_is_refused_even_with_a_valid_checksum() {
+    let lut = repeating_table();
+    let bytes = encode(lib(), &lut);
+    let (body, rows_start) = body_offsets(&bytes, &lut);
+    let index_at = |row: usize| body + 4 + 4 * row;
+    let refuse = |bytes: &[u8], what: &str| {
+        let err = decode(lib(), bytes).unwrap_err();
+        assert!(matches!(err, LutFileError::Field { .. } | LutFileError::Length { .. }), "{what}: {err}");
+        assert!(err.to_string().contains("invalid") || err.to_string().contains("bytes"), "{what}: {err}");
+    };
+    // An index past the distinct rows.
+    let mut past = bytes.clone();
+    past[index_at(7)..index_at(7) + 4].copy_from_slice(&9u32.to_le_bytes());
+    reseal(&mut past);
+    refuse(&past, "index out of range");
+    // Distinct rows not numbered in order of first use (row 1 reads content 2 before 1).
+    let mut order = bytes.clone();
+    order[index_at(1)..index_at(1) + 4].copy_from_slice(&2u32.to_le_bytes());
+    reseal(&mut order);
+    refuse(&order, "out of order");
+    // Two distinct rows alike: content 1 overwritten by content 0.
+    let per_row_bytes = 2 * table::entries_per_row(lut.lambda());
+    let mut alike = bytes.clone();
+    alike.copy_within(rows_start..rows_start + per_row_bytes, rows_start + per_row_bytes);
+    reseal(&mut alike);
+    refuse(&alike, "repeated distinct row");
+    // More distinct rows than rows, and none.
+    for count in [0u32, lut.rows() as u32 + 1] {
+        let mut bad = bytes.clone();
+        bad[body..body + 4].copy_from_slice(&count.to_le_bytes());
+        reseal(&mut bad);
+        refuse(&bad, "distinct count");
+    }
+    // Without resealing, the checksum catches the damage first.
+    let mut unsealed = bytes.clone();
+    unsealed[index_at(7)] ^= 1;
+    assert!(matches!(decode(lib(), &unsealed), Err(LutFileError::Checksum { .. })));
+    // Control: the undamaged file decodes.
+    assert!(decode(lib(), &bytes).is_ok());
+}
+
+/// Format version 1 (every row stored, no index) is still read, to the same table.
+#[test]
+fn version_1_files_are_still_read() {
+    let lut = tiny_table();
+    let v2 = encode(lib(), lut);
+    let (body, _) = body_offsets(&v2, lut);
+    let mut v1 = v2[..body].to_vec();
+    v1[8..12].copy_from_slice(&1u32.to_le_bytes());
+    v1.extend(lut.fixed().iter().flat_map(|v| [v[0] as u8, v[1] as u8]));
+    v1.extend_from_slice(&[0; 4]);
+    reseal(&mut v1);
+    assert_eq!(&decode(lib(), &v1).unwrap(), lut);
+    // Control: the same bytes claiming version 2 lack the row index.
+    let mut claims_v2 = v1.clone();
+    claims_v2[8..12].copy_from_slice(&2u32.to_le_bytes());
+    reseal(&mut claims_v2);
+    assert!(decode(lib(), &claims_v2).is_err());
+}

@@ -223,7 +223,7 @@ impl Nodes {
                     }
                     grid.for_each_neighbour(i, cut_world, |_, d| {
                         let x = d.length() * inv_w;
-                        let b = x.floor() as usize;
+                        let b = x as usize; // x ≥ 0: truncation is floor, without a library call
                         if b + 1 < nodes {
                             let f = x - b as f64;
                             hist[b] += 1.0 - f;
@@ -262,7 +262,7 @@ impl Nodes {
         grid.for_each_neighbour(i, cut_world, |j, d| {
             let len = d.length();
             let x = len * inv_w;
-            let b = x.floor() as usize;
+            let b = x as usize; // x ≥ 0: truncation is floor, without a library call
             if b + 1 >= excess.len() {
                 return;
             }

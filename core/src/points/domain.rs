@@ -27,6 +27,12 @@ impl Domain {
         p.x >= 0.0 && p.y >= 0.0 && p.x < self.width && p.y < self.height
     }
 
+    /// The point of [0, width) × [0, height) nearest to `p` (`p` itself inside; a point on
+    /// the far edges moves just inside, to the last representable coordinate below it).
+    pub fn clamp(&self, p: DVec2) -> DVec2 {
+        DVec2::new(p.x.clamp(0.0, self.width.next_down()), p.y.clamp(0.0, self.height.next_down()))
+    }
+
     /// Area in domain units².
     pub fn area(&self) -> f64 {
         self.width * self.height

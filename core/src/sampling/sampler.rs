@@ -24,15 +24,25 @@
 //!   - [`Threshold::ParentArea`]: as the authors', ρ_T from the density's area mean over a
 //!     square of T's area (sum pyramid) instead of point samples.
 //!
-//!   Measured (density error ratio, METRICS.md §4, 10⁵ points, mean of 3 roots): camera
-//!   0.288 / 0.312 / 0.386, coffee 0.268 / 0.289 / 0.400 for the three rules: the authors'
-//!   rule is the default.
+//!   Measured (density error ratio, METRICS.md §4, 10⁵ points, mean of 3 roots, centroid
+//!   table): camera 0.289 / 0.312 / 0.295, coffee 0.269 / 0.289 / 0.266 for the three rules
+//!   (parent-area: 0.386 and 0.400 before the domain's edge was extended, below: its children
+//!   outside the domain were skipped and later ranks emitted in their place, crowding the
+//!   edge). The authors' rule is the default: best on camera, within 0.003 on coffee, and it
+//!   needs no area pyramid.
 //!
 //!   An emitted child sits at c_j + offset(T's key, column, j) ([`OffsetTable`]), the offset
 //!   interpolated between columns ⌊ρ⌋ and ⌈ρ⌉ (ρ = ρ_T or ρ_j, clamped to 1..=λ; a rank that
 //!   only column ⌈ρ⌉ holds takes that column's offset); it is kept if it lies in the region
 //!   and f > 0 there (read again only if [`Density::min_over`] of the tile's bounds disc does
 //!   not already prove it).
+//! - **The domain's edge, with a table**: a child centroid outside the density's domain reads
+//!   f at the nearest point of the domain (edge extension) for its threshold, and is kept only
+//!   if its offset moved it into the region. So children moved in across the edge balance
+//!   those moved out, and the edge is not depleted (a band half a spacing wide held 9 % fewer
+//!   samples than the interior without this, at 10⁵ points of the unit square through
+//!   `blue`), nor is the count short (which at 10⁴ points took a second walk). Without a
+//!   table (no offsets) f outside the domain is 0, as everywhere.
 //! - **Skip** a child tile whose bounds disc (all its descendants, plus the table's largest
 //!   offset) misses the region, or whose density bound s·max f·a over that disc's box is ≤ its
 //!   u (no child of it can pass its threshold then, and it cannot descend).
@@ -57,6 +67,7 @@ use crate::DVec2;
 use crate::density::Density;
 use crate::density::Rect as DensityRect;
 use crate::lattice::{LatticeError, LevelFrame};
+use crate::points::Domain;
 use crate::tiling::{
     Root, RuleLibrary, ShapeBounds, ShapeId, Tile, TraverseError,
     traverse::{ROOT_SIDE, Rect, unit_from_level0},
@@ -267,6 +278,16 @@ impl<D: ?Sized, O: ?Sized> Ctx<'_, D, O> {
     }
 }
 
+impl<D: Density + ?Sized, O: ?Sized> Ctx<'_, D, O> {
+    /// The normalized f deciding whether the child at centroid `c` is emitted: at `c`, or, with
+    /// [`Ctx::extend_edges`], at the domain's point nearest `c`.
+    #[inline(always)]
+    fn child_density(&self, c: DVec2) -> f64 {
+        let at = if self.extend_edges { self.domain.clamp(c) } else { c };
+        self.normalize(self.density.value(at))
+    }
+}
+
 /// Per-level constants, unit-square units.
 #[derive(Clone, Copy, Debug)]
 struct LevelConsts {
@@ -318,6 +339,10 @@ struct Ctx<'r, D: ?Sized, O: ?Sized> {
     scale: f64,
     /// Region margin for offsets: the table's largest offset, child-level units.
     max_offset: f64,
+    /// The density's domain, and whether a child centroid outside it reads f at its edge
+    /// (with a table: see the [module docs](self)).
+    domain: Domain,
+    extend_edges: bool,
     /// The deepest level of a sample: the request's limit within the tiling's.
     deepest: u32,
 }
@@ -488,6 +513,8 @@ impl<'a> Sampler<'a> {
             norm,
             scale,
             max_offset: offsets.max_offset(),
+            domain: density.domain(),
+            extend_edges: offsets.max_offset() > 0.0,
             deepest: request.max_level.map_or(self.max_level, |l| l.min(self.max_level)),
         };
         let root = Root::from_seed(self.library, request.seed).tile();
@@ -726,7 +753,12 @@ impl<'a> Sampler<'a> {
         // region and the density is positive where the offset moved it.
         let mut emit_one = |j: usize, offset: DVec2, f: f64| {
             let p = if offset == DVec2::ZERO {
-                centroid(j)
+                let p = centroid(j);
+                // Its f came from the domain's edge (extend_edges): not moved in, not kept.
+                if ctx.extend_edges && !ctx.domain.contains(p) {
+                    return;
+                }
+                p
             } else {
                 let p = base + complex_mul(self.child_centroid[s + j] + offset, to_unit);
                 let everywhere = *positive.get_or_insert_with(|| {
@@ -762,7 +794,7 @@ impl<'a> Sampler<'a> {
             Threshold::ParentMean => {
                 let mut sum = 0.0;
                 for (j, v) in values.iter_mut().enumerate() {
-                    *v = ctx.normalize(ctx.density.value(centroid(j)));
+                    *v = ctx.child_density(centroid(j));
                     sum += *v;
                 }
                 let rho = sum / lambda * per_unit;
@@ -795,7 +827,7 @@ impl<'a> Sampler<'a> {
                     if kept + u >= rho {
                         break;
                     }
-                    let f = ctx.normalize(ctx.density.value(centroid(j)));
+                    let f = ctx.child_density(centroid(j));
                     if f > 0.0 {
                         emit_one(j, offset(offsets, range, j), f);
                         kept += 1.0;
@@ -811,7 +843,7 @@ impl<'a> Sampler<'a> {
                     if j as f64 + u >= reach {
                         break;
                     }
-                    let f = ctx.normalize(ctx.density.value(centroid(j)));
+                    let f = ctx.child_density(centroid(j));
                     let rho = f * per_unit;
                     if (j as f64) + u < rho {
                         picks[n] = (j as u32, rho.clamp(1.0, lambda));
