@@ -27,7 +27,14 @@ cleanup() {
   rm -rf "$home"
 }
 trap cleanup EXIT
-for _ in $(seq 50); do xwininfo -root -display "$display" >/dev/null 2>&1 && break; sleep 0.1; done
+# Wait for the X server (up to 30 s: a loaded CI machine can be slow to start it).
+up=
+for _ in $(seq 300); do
+  if xwininfo -root -display "$display" >/dev/null 2>&1; then up=1; break; fi
+  kill -0 "$xvfb" 2>/dev/null || { echo "gui_smoke: Xvfb $display exited (display in use?)"; exit 1; }
+  sleep 0.1
+done
+[ -n "$up" ] || { echo "gui_smoke: Xvfb $display did not answer within 30 s"; exit 1; }
 
 HOME=$home XDG_DATA_HOME=$home XDG_CONFIG_HOME=$home DISPLAY=$display "$bin" &
 app=$!
