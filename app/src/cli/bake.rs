@@ -11,14 +11,18 @@
 //! The result is a pure function of the tiling, target, key design, parameters and seed:
 //! the same command gives byte-identical files.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use trihex::lut::{BakeError, BakeParams, KeyDesign, Objective, bake, bake_meta, write_lut};
+use trihex::lut::{
+    BakeError, BakeParams, KeyDesign, Objective, OffsetLut, Progress, bake, bake_meta, decode, rebake,
+    write_lut,
+};
 use trihex::optimize::Target;
+use trihex::tiling::RuleLibrary;
 
 use super::outputs::Outputs;
 use super::print_object;
@@ -35,7 +39,8 @@ static CANCEL: AtomicBool = AtomicBool::new(false);
     (a radial curve CSV: `f_over_sqrtN,radial_mean_power,…` as the spectrum curves).\n\nThe full bake (40 000 parents, 200 \
     iterations per column) of the position key takes about an hour on 2 cores for gbn and about \
     twice that for pair-correlation targets; --quick (4 000 parents, 60 iterations) takes \
-    minutes and is for trying targets. Ctrl-C cancels: nothing is written. The table is tied to its tiling: give \
+    minutes and is for trying targets. --from FILE.thl --columns LIST re-bakes some columns of a \
+    table and keeps the rest. Ctrl-C cancels: nothing is written. The table is tied to its tiling: give \
     `sample`/`stipple` the same --lambda, --polyhex and --regular.")]
 pub struct Args {
     /// The spectrum target: `gbn`, `step:NU0`, `peak:NU0,HEIGHT,WIDTH` or `curve:FILE.csv`.
@@ -52,12 +57,27 @@ pub struct Args {
     seed: u64,
     /// What selects a table row: `shape` (the parent's shape; small, coarse), `shape-rank`
     /// (the parent's shape and its rank in its parent) or `position` (the grandparent's shape
-    /// and the parent's rank in it; λ× the rows of `shape`, fits best).
-    #[arg(long, value_name = "KEY", default_value = "position")]
-    key: String,
+    /// and the parent's rank in it; λ× the rows of `shape`, fits best). Default `position`;
+    /// with --from, the table's own key.
+    #[arg(long, value_name = "KEY")]
+    key: Option<String>,
+    /// Re-bake only --columns of this table (baked for the same --target and tiling) and keep
+    /// its other columns: columns are baked independently, so this equals a whole bake with
+    /// these parameters wherever the kept columns' windows and parameters are the table's own.
+    #[arg(long, value_name = "FILE.thl", requires = "columns")]
+    from: Option<PathBuf>,
+    /// The rank-range columns to re-bake with --from: numbers and ranges, e.g. `1-17` or
+    /// `1,9,18-20` (each in 1 … λ − 1).
+    #[arg(long, value_name = "LIST", requires = "from")]
+    columns: Option<String>,
     /// Parents per bake window (about), overriding the --quick/full value.
     #[arg(long, value_name = "N")]
     parents: Option<usize>,
+    /// Points per window, at least (default: ten times --parents): column r's window holds
+    /// max(--parents, ⌈N/r⌉) parents, so the low columns (few points per parent) see every row
+    /// of a fine key several times. 0: every column uses --parents.
+    #[arg(long, value_name = "N")]
+    min_points: Option<usize>,
     /// Descent iterations per column, overriding the --quick/full value.
     #[arg(long, value_name = "N")]
     iterations: Option<usize>,
@@ -73,9 +93,10 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<()> {
     // 1. Every flag and the output path, before the (long) bake.
     let target = Target::parse(&args.target).with_context(|| format!("--target {}", args.target))?;
-    let design = KeyDesign::parse(args.key.trim()).with_context(|| {
+    let key = args.key.as_deref().map(str::trim);
+    let design = KeyDesign::parse(key.unwrap_or("position")).with_context(|| {
         let names: Vec<&str> = KeyDesign::ALL.iter().map(|d| d.name()).collect();
-        format!("--key {}: unknown key design; expected one of {}", args.key, names.join(", "))
+        format!("--key {}: unknown key design; expected one of {}", key.unwrap_or_default(), names.join(", "))
     })?;
     let mut params = if args.quick { BakeParams::quick(args.seed) } else { BakeParams::full(args.seed) };
     if let Some(parents) = args.parents {
@@ -84,6 +105,7 @@ pub fn run(args: &Args) -> Result<()> {
         }
         params.parents = parents;
     }
+    params.min_points = args.min_points.unwrap_or(params.parents.saturating_mul(10));
     if let Some(iterations) = args.iterations {
         if iterations == 0 {
             bail!("--iterations 0: a bake needs at least one iteration");
@@ -91,9 +113,19 @@ pub fn run(args: &Args) -> Result<()> {
         params.iterations = iterations;
     }
     let lib = args.tiling.library()?;
+    let base = match (&args.from, &args.columns) {
+        (Some(path), Some(list)) => {
+            Some(Base::read(path, list, lib, &target, key.is_some().then_some(design))?)
+        }
+        _ => None,
+    };
+    let design = base.as_ref().map_or(design, |b| b.table.design());
     let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
     let objective = Objective::for_target(&target);
-    let meta = bake_meta(&target, &objective, &params, design, env!("CARGO_PKG_VERSION"));
+    let mut meta = bake_meta(&target, &objective, &params, design, env!("CARGO_PKG_VERSION"));
+    if let Some(b) = &base {
+        meta.params = format!("{} rebaked columns={} over crc={:08x}", meta.params, b.list, b.crc);
+    }
 
     // 2. The bake, cancellable with Ctrl-C.
     CANCEL.store(false, Ordering::SeqCst);
@@ -107,13 +139,17 @@ pub fn run(args: &Args) -> Result<()> {
     .context("installing the Ctrl-C handler")?;
     let bar = progress_bar();
     let start = Instant::now();
-    let baked = bake(lib, design, &objective, &params, meta, &CANCEL, |p| {
+    let show = |p: &Progress| {
         if bar.length() != Some(p.total.max(1)) {
             bar.set_length(p.total.max(1));
         }
         bar.set_position(p.done.min(p.total));
         bar.set_message(format!("column {}", p.column));
-    });
+    };
+    let baked = match &base {
+        None => bake(lib, design, &objective, &params, meta, &CANCEL, show),
+        Some(b) => rebake(lib, &b.table, &b.columns, &objective, &params, meta, &CANCEL, show),
+    };
     bar.finish_and_clear();
     let lut = match baked {
         Ok(lut) => lut,
@@ -150,6 +186,76 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The table a `--from` bake starts from.
+struct Base {
+    table: OffsetLut,
+    /// The columns to re-bake, each once, increasing.
+    columns: Vec<usize>,
+    /// The `--columns` text as given (recorded in the new file's metadata).
+    list: String,
+    /// The base file's own CRC-32 (its last 4 bytes).
+    crc: u32,
+}
+
+impl Base {
+    /// Reads and checks `path`: a valid table of `library` baked for `target`, with key
+    /// `design` if one was given; `list` parsed as columns 1 … λ − 1.
+    fn read(
+        path: &Path,
+        list: &str,
+        library: &RuleLibrary,
+        target: &Target,
+        design: Option<KeyDesign>,
+    ) -> Result<Base> {
+        let lambda = library.subdivision().lambda() as usize;
+        let columns = parse_columns(list, lambda).with_context(|| format!("--columns {list}"))?;
+        let bytes = std::fs::read(path).with_context(|| format!("--from {}", path.display()))?;
+        let table = decode(library, &bytes).with_context(|| format!("--from {}", path.display()))?;
+        let crc = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().expect("4 bytes"));
+        if table.meta().target != target.to_text() {
+            bail!(
+                "--from {}: the table was baked for target {}, not {}",
+                path.display(),
+                table.meta().target,
+                target.to_text()
+            );
+        }
+        if let Some(d) = design.filter(|&d| d != table.design()) {
+            bail!(
+                "--from {}: the table has key {}, not --key {}",
+                path.display(),
+                table.design().name(),
+                d.name()
+            );
+        }
+        Ok(Base { table, columns, list: list.trim().to_string(), crc })
+    }
+}
+
+/// `1-17` or `1,9,18-20` as increasing columns, each in 1 … `lambda` − 1 and given once.
+fn parse_columns(list: &str, lambda: usize) -> Result<Vec<usize>> {
+    let mut columns = Vec::new();
+    for part in list.split(',').map(str::trim) {
+        let (lo, hi) = part.split_once('-').unwrap_or((part, part));
+        let parse =
+            |v: &str| {
+                v.trim().parse::<usize>().ok().filter(|c| (1..lambda).contains(c)).with_context(|| {
+                    format!("`{part}`: expected a column number or range in 1 … {}", lambda - 1)
+                })
+            };
+        let (lo, hi) = (parse(lo)?, parse(hi)?);
+        if lo > hi {
+            bail!("`{part}`: the range is empty");
+        }
+        columns.extend(lo..=hi);
+    }
+    columns.sort_unstable();
+    if let Some(w) = columns.windows(2).find(|w| w[0] == w[1]) {
+        bail!("column {} is given twice", w[0]);
+    }
+    Ok(columns)
 }
 
 /// The progress bar on stderr: fraction of the bake's work, elapsed time and ETA (hidden when

@@ -94,8 +94,13 @@ impl BakeWindow {
         if !dir.is_dir() {
             bail!("table file {}: the folder {} does not exist", path.display(), dir.display());
         }
-        let params =
-            BakeParams { parents: self.parents, iterations: self.iterations, ..BakeParams::quick(self.seed) };
+        // At least ten points per parent in every column's window, as the quick and full presets.
+        let params = BakeParams {
+            parents: self.parents,
+            min_points: self.parents.saturating_mul(10),
+            iterations: self.iterations,
+            ..BakeParams::quick(self.seed)
+        };
         let objective = Objective::for_target(&target);
         let meta = bake_meta(&target, &objective, &params, self.key, env!("CARGO_PKG_VERSION"));
         let cancel = Arc::new(AtomicBool::new(false));
@@ -207,7 +212,10 @@ impl BakeWindow {
                 });
                 ui.end_row();
             });
-            ui.weak("quick: 4 000 parents, 60 iterations (minutes); full: 40 000 and 200 (about an hour)");
+            ui.weak(
+                "quick: 4 000 parents, 60 iterations (minutes); full: 40 000 and 200 (about an hour). \
+                 The low columns' windows hold at least ten points per parent.",
+            );
         });
         ui.add_space(6.0);
         if let Some(r) = &self.running {

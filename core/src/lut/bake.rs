@@ -102,6 +102,12 @@ impl Objective {
 pub struct BakeParams {
     /// Parents per window (about; the window is a square of the tiling).
     pub parents: usize,
+    /// Points per window, at least: column r's window holds
+    /// max(`parents`, ⌈`min_points`/r⌉) parents ([`BakeParams::parents_for`]), so that the
+    /// low columns, with few points per parent, still see every fine-key row several times
+    /// (position key, GBN, column 1 at 200 iterations: P_low 0.024 with 20 000 parents,
+    /// 0.0077 with 80 000, 0.0060 with 240 000). 0: every column uses `parents`.
+    pub min_points: usize,
     /// Tied descent steps per column.
     pub iterations: usize,
     /// Width of the band of non-interior parents, in spacings of one point per parent.
@@ -117,21 +123,39 @@ pub struct BakeParams {
 }
 
 impl BakeParams {
-    /// The full bake: 40 000 parents, 200 iterations.
+    /// The full bake: 40 000 parents, at least 400 000 points per window, 200 iterations.
     pub fn full(seed: u64) -> BakeParams {
-        BakeParams { parents: 40_000, iterations: 200, margin: 4.5, min_count: 1, peak_check_every: 10, seed }
+        BakeParams {
+            parents: 40_000,
+            min_points: 400_000,
+            iterations: 200,
+            margin: 4.5,
+            min_count: 1,
+            peak_check_every: 10,
+            seed,
+        }
     }
 
-    /// The quick bake: 4 000 parents, 60 iterations.
+    /// The quick bake: 4 000 parents, at least 40 000 points per window, 60 iterations.
     pub fn quick(seed: u64) -> BakeParams {
-        BakeParams { parents: 4_000, iterations: 60, ..BakeParams::full(seed) }
+        BakeParams { parents: 4_000, min_points: 40_000, iterations: 60, ..BakeParams::full(seed) }
+    }
+
+    /// Parents of column `column`'s window: max(`parents`, ⌈`min_points`/`column`⌉).
+    pub fn parents_for(&self, column: usize) -> usize {
+        self.parents.max(self.min_points.div_ceil(column.max(1)))
     }
 
     /// One line for the file's metadata.
     pub fn describe(&self) -> String {
         format!(
-            "parents={} iterations={} margin={} min_count={} peak_check_every={}",
-            self.parents, self.iterations, self.margin, self.min_count, self.peak_check_every
+            "parents={} min_points={} iterations={} margin={} min_count={} peak_check_every={}",
+            self.parents,
+            self.min_points,
+            self.iterations,
+            self.margin,
+            self.min_count,
+            self.peak_check_every
         )
     }
 }
@@ -212,50 +236,112 @@ pub fn bake(
     params: &BakeParams,
     meta: LutMeta,
     cancel: &AtomicBool,
-    mut progress: impl FnMut(&Progress),
+    progress: impl FnMut(&Progress),
 ) -> Result<OffsetLut, BakeError> {
     let lambda = library.subdivision().lambda() as usize;
     let columns: Vec<usize> = (1..lambda).collect();
-    let start = initial_offsets(library, KeyDesign::Shape);
-    let table = if design == KeyDesign::Shape {
-        bake_columns(library, design, objective, params, &columns, start, cancel, &mut progress)?
-    } else {
-        // Two stages: the shape key on a tenth of the window, then the fine key from it, so
-        // rows the window sees rarely or never keep their shape's offsets.
-        let coarse_params = BakeParams { parents: (params.parents / 10).max(COARSE_MIN_PARENTS), ..*params };
-        let coarse_work = work(library, &coarse_params);
-        let total = coarse_work + work(library, params);
-        let coarse = bake_columns(
-            library,
-            KeyDesign::Shape,
-            objective,
-            &coarse_params,
-            &columns,
-            start,
-            cancel,
-            |p| progress(&Progress { total, ..*p }),
-        )?;
-        let fine = refine_offsets(library, design, &coarse);
-        bake_columns(library, design, objective, params, &columns, fine, cancel, |p| {
-            progress(&Progress { done: coarse_work + p.done, total, ..*p })
-        })?
-    };
+    let base = initial_offsets(library, design);
+    let table = bake_over(library, design, objective, params, &columns, base, cancel, progress)?;
     Ok(OffsetLut::from_offsets(library, design, &table, meta)?)
+}
+
+/// Re-bakes `columns` of `base` (same tiling, its key design) with `params` and keeps its
+/// other columns. Columns are baked independently ([`bake_columns`]), so the result is the
+/// table a whole [`bake`] with `params` gives wherever the other columns' windows and
+/// parameters are those `base` was baked with: a long bake can be redone or improved column
+/// by column.
+#[allow(clippy::too_many_arguments)]
+pub fn rebake(
+    library: &RuleLibrary,
+    base: &OffsetLut,
+    columns: &[usize],
+    objective: &Objective,
+    params: &BakeParams,
+    meta: LutMeta,
+    cancel: &AtomicBool,
+    progress: impl FnMut(&Progress),
+) -> Result<OffsetLut, BakeError> {
+    let lambda = library.subdivision().lambda() as usize;
+    let mut seen = vec![false; lambda];
+    for &c in columns {
+        if c == 0 || c >= lambda || std::mem::replace(&mut seen[c], true) {
+            return Err(BakeError::Parameter {
+                name: "column",
+                value: c as f64,
+                expected: "each column once, in 1 … λ − 1",
+            });
+        }
+    }
+    let design = base.design();
+    let table = bake_over(library, design, objective, params, columns, base.offsets(), cancel, progress)?;
+    Ok(OffsetLut::from_offsets(library, design, &table, meta)?)
+}
+
+/// The bake of `columns` over `base` (offsets in [`OffsetLut::offsets`] layout for
+/// `design`), whose other columns are kept. A fine key bakes in two stages: the shape key on
+/// a tenth of the window, then the fine key from it, so rows the window sees rarely or never
+/// keep their shape's offsets.
+#[allow(clippy::too_many_arguments)]
+fn bake_over(
+    library: &RuleLibrary,
+    design: KeyDesign,
+    objective: &Objective,
+    params: &BakeParams,
+    columns: &[usize],
+    base: Vec<DVec2>,
+    cancel: &AtomicBool,
+    mut progress: impl FnMut(&Progress),
+) -> Result<Vec<DVec2>, BakeError> {
+    let start = initial_offsets(library, KeyDesign::Shape);
+    if design == KeyDesign::Shape {
+        let start = with_columns(library, base, &start, columns);
+        return bake_columns(library, design, objective, params, columns, start, cancel, &mut progress);
+    }
+    // The shape key's 407 rows are each seen hundreds of times in any window: the coarse
+    // stage needs no larger windows for the low columns.
+    let coarse_params =
+        BakeParams { parents: (params.parents / 10).max(COARSE_MIN_PARENTS), min_points: 0, ..*params };
+    let coarse_work = work_of(columns, &coarse_params);
+    let total = coarse_work + work_of(columns, params);
+    let coarse =
+        bake_columns(library, KeyDesign::Shape, objective, &coarse_params, columns, start, cancel, |p| {
+            progress(&Progress { total, ..*p })
+        })?;
+    let fine = with_columns(library, base, &refine_offsets(library, design, &coarse), columns);
+    bake_columns(library, design, objective, params, columns, fine, cancel, |p| {
+        progress(&Progress { done: coarse_work + p.done, total, ..*p })
+    })
+}
+
+/// `base` with the entries of `columns` taken from `from` (same layout); other columns and
+/// lengths mismatches are left to [`bake_columns`]'s checks.
+fn with_columns(
+    library: &RuleLibrary,
+    mut base: Vec<DVec2>,
+    from: &[DVec2],
+    columns: &[usize],
+) -> Vec<DVec2> {
+    if base.len() != from.len() {
+        return base;
+    }
+    let per_row = entries_per_row(library.subdivision().lambda() as usize);
+    for row in 0..base.len() / per_row {
+        for &c in columns {
+            for i in 0..c {
+                let e = row * per_row + entry(c, i);
+                base[e] = from[e];
+            }
+        }
+    }
+    base
 }
 
 /// Parents of the shape-key stage of a two-stage bake, at least.
 const COARSE_MIN_PARENTS: usize = 4_000;
 
-/// Point-iterations of a bake of every column with `params` (the progress total), from the
-/// expected window size.
-fn work(library: &RuleLibrary, params: &BakeParams) -> u64 {
-    let lambda = library.subdivision().lambda() as usize;
-    work_of(&(1..lambda).collect::<Vec<_>>(), params)
-}
-
 /// Point-iterations of a bake of `columns` (r points per parent in column r).
 fn work_of(columns: &[usize], params: &BakeParams) -> u64 {
-    columns.iter().map(|&r| (r * params.parents * params.iterations) as u64).sum()
+    columns.iter().map(|&r| (r * params.parents_for(r) * params.iterations) as u64).sum()
 }
 
 /// [`bake`] of the given `columns` only (each in 1 … λ − 1), starting from `table` (offsets
@@ -281,24 +367,31 @@ pub fn bake_columns(
     if let Some(&c) = columns.iter().find(|&&c| c == 0 || c >= lambda) {
         return Err(BakeError::Parameter { name: "column", value: c as f64, expected: "in 1 … λ − 1" });
     }
-    let window =
-        Window::build(library, design, params.parents, glam::DVec2::splat(0.5), params.seed, params.margin)?;
-    if window.inner_count() == 0 {
-        return Err(BakeError::EmptyWindow { parents: window.len() });
-    }
     // The expected count (as [`work`]), so that progress totals are known before windows exist.
     let total = work_of(columns, params);
     let mut done = 0;
     let starts = initial_offsets(library, design);
     let forces = Forces::new(objective)?;
+    // Columns with the same window size share one window (built when first needed).
+    let mut window: Option<(usize, Window)> = None;
     for &column in columns {
+        let parents = params.parents_for(column);
+        if window.as_ref().is_none_or(|(requested, _)| *requested != parents) {
+            let built =
+                Window::build(library, design, parents, glam::DVec2::splat(0.5), params.seed, params.margin)?;
+            if built.inner_count() == 0 {
+                return Err(BakeError::EmptyWindow { parents: built.len() });
+            }
+            window = Some((parents, built));
+        }
+        let (_, window) = window.as_ref().expect("built above");
         let slot = |s: usize| (s / column) * per_row + entry(column, s % column);
         let mut column_offsets: Vec<DVec2> = (0..rows * column).map(|s| table[slot(s)]).collect();
         let column_starts: Vec<DVec2> = (0..rows * column).map(|s| starts[slot(s)]).collect();
         let reach = MAX_MOVE_STEPS * quantum(library, column);
         let space = (&column_starts[..], reach);
-        let per_iteration = (column * params.parents) as u64;
-        optimize_column(&window, column, &forces, params, &mut column_offsets, space, cancel, || {
+        let per_iteration = (column * parents) as u64;
+        optimize_column(window, column, &forces, params, &mut column_offsets, space, cancel, || {
             done += per_iteration;
             progress(&Progress { column, done, total });
         })?;
@@ -335,6 +428,9 @@ fn check(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
     let bad = |name, value: f64, expected| Err(BakeError::Parameter { name, value, expected });
     if params.parents < 16 || params.parents > 4_000_000 {
         return bad("parents", params.parents as f64, "16 to 4 000 000");
+    }
+    if params.min_points > 4_000_000 {
+        return bad("min_points", params.min_points as f64, "at most 4 000 000");
     }
     if params.iterations > 100_000 {
         return bad("iterations", params.iterations as f64, "at most 100 000");

@@ -19,7 +19,7 @@ pub mod shipped;
 pub mod table;
 pub mod window;
 
-pub use bake::{BakeError, BakeParams, Objective, Progress, bake, bake_meta};
+pub use bake::{BakeError, BakeParams, Objective, Progress, bake, bake_meta, rebake};
 pub use file::{LutFileError, decode, encode, read_lut, write_lut};
 pub use key::KeyDesign;
 pub use table::{LutMeta, OffsetLut, TableError};

@@ -4,7 +4,8 @@
 //! chosen columns and prints, per column, P_low, the radial peak and the largest deviation
 //! from the GBN optimizer's own radial curve (f/√N ≤ 2.5) of N ≈ 4096 windows through the
 //! table, next to the centroid table. Environment: `DESIGN` (shape | position), `PARENTS`,
-//! `SHAPE_PARENTS` (the shape stage of a position bake), `ITERS`, `COLUMNS` (e.g. `9,36`;
+//! `SHAPE_PARENTS` (the shape stage of a position bake), `MIN_POINTS` (see
+//! [`BakeParams::min_points`]; the shape stage of a position bake has none), `ITERS`, `COLUMNS` (e.g. `9,36`;
 //! default 1,9,18,27,36), `ALL=1` (bake every column), `TARGET` (a bake target, `gbnpairs`:
 //! PCF matching to the GBN optimizer's measured g, `gbncurve`: to its radial curve), `SIGMA`,
 //! `STEP`, `RATIO`, `CUTOFF`, `MIN_COUNT`, `REFINE` (iterations of `gbnpairs` after the bake),
@@ -33,6 +34,7 @@ fn measure_bake() {
     let columns: Vec<usize> = if env("ALL", 0) == 1 { (1..37).collect() } else { eval_columns.clone() };
     let params = BakeParams {
         parents: env("PARENTS", 4000),
+        min_points: env("MIN_POINTS", 0),
         iterations: env("ITERS", 60),
         min_count: env("MIN_COUNT", 1),
         peak_check_every: env("GUARD", 10),
@@ -70,7 +72,11 @@ fn measure_bake() {
     };
     let cancel = AtomicBool::new(false);
     let t = std::time::Instant::now();
-    let shape_params = BakeParams { parents: env("SHAPE_PARENTS", params.parents), ..params };
+    let shape_params = BakeParams {
+        parents: env("SHAPE_PARENTS", params.parents),
+        min_points: if design == KeyDesign::Shape { params.min_points } else { 0 },
+        ..params
+    };
     let mut table = bake_columns(
         lib,
         KeyDesign::Shape,
@@ -167,5 +173,49 @@ fn measure_bake() {
                 band(1.3 * nu0, 3.0)
             );
         }
+    }
+}
+
+/// `cargo test --release -p trihex --lib measure_table -- --ignored --nocapture` with
+/// `LOAD=FILE.thl` (default: the shipped `blue`): per column of `COLUMNS` (default 1, 9, 18,
+/// 27, 36), P_low, the radial peak and the largest deviation from the GBN optimizer's radial
+/// curve (f/√N ≤ 2.5) of `REPS` (default 10) windows of N ≈ 4096 from root seeds
+/// `WINDOW_SEED` (default 1000, as `tests/tests/e2e/lut_targets.rs`) on; for a step table also
+/// its mean power below 0.9·ν0 and above 1.3·ν0.
+#[test]
+#[ignore]
+fn measure_table() {
+    let lib = library(LibraryKey::default()).unwrap();
+    let loaded;
+    let lut: &OffsetLut = match std::env::var("LOAD") {
+        Ok(path) => {
+            loaded = read_lut(std::path::Path::new(&path), lib).unwrap();
+            &loaded
+        }
+        Err(_) => super::shipped::load("blue", lib).unwrap(),
+    };
+    let columns: Vec<u32> = std::env::var("COLUMNS")
+        .map(|c| c.split(',').map(|v| v.parse().unwrap()).collect())
+        .unwrap_or(vec![1, 9, 18, 27, 36]);
+    let (reps, seed) = (env("REPS", 10), env("WINDOW_SEED", 1000));
+    let reference = quality(0, &gbn_reference(4096, 2 * reps, 100), 3.0);
+    let nu0 = lut.meta().target.strip_prefix("step:").and_then(|v| v.parse::<f64>().ok());
+    let sampler = Sampler::new(lib).unwrap();
+    eprintln!("{}: {} / {}", lut.meta().target, lut.meta().optimizer, lut.meta().params);
+    for column in columns {
+        let q = quality(column, &uniform_windows(&sampler, lut, column, 4096, reps, seed).unwrap(), 3.0);
+        let dev = max_radial_deviation(&q.radial, &reference.radial, 2.5);
+        eprint!("r={column:2}: p_low {:.4} peak {:.2}@{:.3} dev {dev:.2}", q.p_low, q.peak, q.peak_at);
+        if let Some(nu0) = nu0 {
+            let band = |lo: f64, hi: f64| {
+                let v: Vec<f64> = (q.radial.f_over_sqrt_n.iter().zip(&q.radial.power))
+                    .filter(|(f, _)| (lo..hi).contains(*f))
+                    .map(|(_, p)| *p)
+                    .collect();
+                v.iter().sum::<f64>() / v.len().max(1) as f64
+            };
+            eprint!(" | below 0.9ν0 {:.4} above 1.3ν0 {:.3}", band(0.0, 0.9 * nu0), band(1.3 * nu0, 3.0));
+        }
+        eprintln!();
     }
 }

@@ -15,9 +15,10 @@ fn lib() -> &'static RuleLibrary {
     library(LibraryKey::default()).unwrap()
 }
 
-/// A tiny GBN bake of every column (shape key): seconds.
+/// A tiny GBN bake of every column (shape key): seconds. Columns 1 and 2 get larger
+/// windows (1 800 and 900 parents) from `min_points`.
 fn tiny_params() -> BakeParams {
-    BakeParams { parents: 600, iterations: 8, ..BakeParams::quick(5) }
+    BakeParams { parents: 600, min_points: 1_800, iterations: 8, ..BakeParams::quick(5) }
 }
 
 fn tiny_meta() -> LutMeta {
@@ -91,6 +92,85 @@ fn a_quick_bake_is_reproducible_byte_for_byte_for_any_thread_count() {
         bake(lib(), KeyDesign::Shape, &objective, &params, tiny_meta(), &AtomicBool::new(false), |_| {})
             .unwrap();
     assert_ne!(other.fixed(), tiny_table().fixed());
+}
+
+/// Columns are baked independently, each in the window of its size: a bake of some columns
+/// gives them bit for bit as the bake of all (so a table can be rebuilt column by column), and
+/// `min_points` changes exactly the columns whose window it enlarges (control: columns 1 and 2
+/// differ without it).
+#[test]
+fn columns_bake_independently_and_min_points_changes_only_the_low_columns() {
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    let start = initial_offsets(lib(), KeyDesign::Shape);
+    let run = |params: &BakeParams, columns: &[usize]| {
+        bake_columns(
+            lib(),
+            KeyDesign::Shape,
+            &objective,
+            params,
+            columns,
+            start.clone(),
+            &AtomicBool::new(false),
+            |_| {},
+        )
+        .unwrap()
+    };
+    let params = tiny_params();
+    let all: Vec<usize> = (1..37).collect();
+    let whole = run(&params, &all);
+    let some = run(&params, &[2, 20]);
+    let without = run(&BakeParams { min_points: 0, ..params }, &[1, 2, 3, 20]);
+    let per_row = super::table::entries_per_row(37);
+    let column = |t: &[DVec2], c: usize| -> Vec<DVec2> {
+        (0..t.len() / per_row)
+            .flat_map(|row| (0..c).map(move |i| t[row * per_row + super::table::entry(c, i)]))
+            .collect()
+    };
+    for c in 1..37 {
+        let expected = if c == 2 || c == 20 { column(&whole, c) } else { column(&start, c) };
+        assert!(column(&some, c) == expected, "column {c} of the partial bake");
+    }
+    assert_ne!(column(&whole, 1), column(&start, 1), "the bake moves column 1");
+    for c in [1, 2] {
+        assert_ne!(column(&without, c), column(&whole, c), "column {c}: min_points enlarges its window");
+    }
+    for c in [3, 20] {
+        assert!(column(&without, c) == column(&whole, c), "column {c} has the same window either way");
+    }
+    assert_eq!(params.parents_for(1), 1_800);
+    assert_eq!(params.parents_for(2), 900);
+    assert_eq!(params.parents_for(3), 600);
+}
+
+/// A re-bake of some columns over another table gives those columns as the whole bake does
+/// and keeps the rest of the base (control: the base differs from the whole bake there).
+#[test]
+fn a_rebake_replaces_its_columns_and_keeps_the_others() {
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    let other = BakeParams { seed: 6, ..tiny_params() };
+    let base =
+        bake(lib(), KeyDesign::Shape, &objective, &other, tiny_meta(), &AtomicBool::new(false), |_| {})
+            .unwrap();
+    let columns = [1, 2, 20];
+    let cancel = AtomicBool::new(false);
+    let rebaked =
+        rebake(lib(), &base, &columns, &objective, &tiny_params(), tiny_meta(), &cancel, |_| {}).unwrap();
+    let whole = tiny_table();
+    let per_row = super::table::entries_per_row(37);
+    let (b, r, w) = (base.offsets(), rebaked.offsets(), whole.offsets());
+    for row in 0..base.rows() {
+        for c in 1..37 {
+            let e = |i| row * per_row + super::table::entry(c, i);
+            let expected = if columns.contains(&c) { &w } else { &b };
+            assert!((0..c).all(|i| r[e(i)] == expected[e(i)]), "row {row} column {c}");
+        }
+    }
+    assert_ne!(b, w, "the base is another table");
+    // Columns out of range or repeated are refused.
+    for bad in [&[0][..], &[37], &[3, 3]] {
+        let err = rebake(lib(), &base, bad, &objective, &tiny_params(), tiny_meta(), &cancel, |_| {});
+        assert!(matches!(err, Err(BakeError::Parameter { name: "column", .. })), "{bad:?}");
+    }
 }
 
 #[test]

@@ -107,6 +107,65 @@ fn the_same_bake_twice_gives_the_same_bytes() {
     assert_ne!(bytes, std::fs::read(&c).unwrap(), "the seed changes nothing");
 }
 
+/// `--from T --columns L` re-bakes the listed columns of T and keeps the others: over a
+/// table of seed 2, re-baking columns 1, 5–6 and 30 with seed 1 gives seed 1's whole bake
+/// there and seed 2's table elsewhere (control: the two whole bakes differ in every column).
+#[test]
+fn a_rebake_of_some_columns_keeps_the_others() {
+    use trihex::lut::read_lut;
+    let lib = trihex::tiling::library(trihex::tiling::LibraryKey::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (one, two, mixed) = (dir.path().join("1.thl"), dir.path().join("2.thl"), dir.path().join("m.thl"));
+    ok(&bake("gbn", &one, &[]), "bake seed 1");
+    ok(&bake("gbn", &two, &["--seed", "2"]), "bake seed 2");
+    let summary = ok(
+        &bake("gbn", &mixed, &["--from", two.to_str().unwrap(), "--columns", "1,5-6,30", "--json"]),
+        "rebake",
+    );
+    let json: serde_json::Value = serde_json::from_str(summary.trim()).expect("one JSON object");
+    assert_eq!(json["key"], "shape", "the base's key: {json}");
+    let [a, b, m] = [&one, &two, &mixed].map(|p| read_lut(p, lib).unwrap());
+    assert!(m.meta().params.contains("rebaked columns=1,5-6,30 over crc="), "{}", m.meta().params);
+    let per_row = trihex::lut::table::entries_per_row(37);
+    let (a, b, m) = (a.offsets(), b.offsets(), m.offsets());
+    for c in 1..37 {
+        let column = |t: &[trihex::DVec2]| -> Vec<trihex::DVec2> {
+            (0..t.len() / per_row)
+                .flat_map(|row| (0..c).map(move |i| t[row * per_row + trihex::lut::table::entry(c, i)]))
+                .collect()
+        };
+        assert_ne!(column(&a), column(&b), "column {c}: the seeds give the same table");
+        let expected = if [1, 5, 6, 30].contains(&c) { column(&a) } else { column(&b) };
+        assert!(column(&m) == expected, "column {c}");
+    }
+    for (flags, what, needle) in [
+        (vec!["--from", two.to_str().unwrap()], "--from without --columns", "--columns"),
+        (vec!["--columns", "3"], "--columns without --from", "--from"),
+        (vec!["--from", two.to_str().unwrap(), "--columns", "2,2"], "a column twice", "twice"),
+        (vec!["--from", two.to_str().unwrap(), "--columns", "9-3"], "an empty range", "empty"),
+        (vec!["--from", two.to_str().unwrap(), "--columns", "37"], "column λ", "1 … 36"),
+    ] {
+        let out = dir.path().join("refused.thl");
+        let o = bake("gbn", &out, &flags);
+        assert_refused(&o, what);
+        assert!(stderr(&o).contains(needle), "{what}: {}", stderr(&o));
+        assert!(!out.exists(), "{what}: an output file was created");
+    }
+    let out = dir.path().join("x.thl");
+    let o = trihex(
+        &["bake", "--target", "gbn", "-o", out.to_str().unwrap(), "--key", "position"]
+            .into_iter()
+            .chain(["--from", two.to_str().unwrap(), "--columns", "3"])
+            .collect::<Vec<_>>(),
+    );
+    assert_refused(&o, "another key");
+    assert!(stderr(&o).contains("the table has key shape"), "{}", stderr(&o));
+    // A table of another target.
+    let o = bake("step:0.4", &dir.path().join("x.thl"), &["--from", two.to_str().unwrap(), "--columns", "3"]);
+    assert_refused(&o, "another target");
+    assert!(stderr(&o).contains("baked for target gbn"), "{}", stderr(&o));
+}
+
 #[test]
 fn damaged_tables_are_refused() {
     let dir = tempfile::tempdir().unwrap();
