@@ -19,7 +19,7 @@
 //! ```
 //!
 //! Sizes are decoded (every row); a format-2 file stores each distinct row once (the shipped
-//! position table: 12.9 MB). \* 8 156 of its 15 059 rows occur (10.9 MB if stored compactly). † Shape stage and
+//! position table: 15 044 distinct rows, 20.1 MB). \* 8 156 of its 15 059 rows occur (10.9 MB if stored compactly). † Shape stage and
 //! shape-rank stage at 40 000 parents each (835 s + 769 s) while another build ran; r = 9 and
 //! 27: 0.0090/2.06 and 0.0074/2.46.
 //!
@@ -29,6 +29,13 @@
 //! size. The position key is the better one at every column (the shape key cannot improve
 //! column 1 at all: one point per parent keyed by its shape alone stays where the centroid
 //! was), and it fits the 32 MiB budget, so it is the one shipped (`blue`).
+//! Window size matters as much for the fine keys' low columns, which have few points per
+//! parent: with 20 000 parents a position-key row is seen about once, and column 1 of the
+//! position key at 200 iterations has P_low 0.024 / radial peak 2.10; with 80 000 parents
+//! 0.0077 / 2.46, 240 000: 0.0060 / 2.47 (column 9, 80 000 parents: peak 2.47 → 2.85). Hence
+//! [`super::BakeParams::min_points`]: the shipped `blue` bakes columns 1–15 in windows of
+//! 320 000 points (r = 1: 0.0061 / 2.62, r = 9: 0.0083 / 2.68).
+//!
 //! Long descents without [`super::peaks::PeakGuard`] crystallize some columns (r = 9:
 //! radial peak 20.5 at 200 iterations, r = 3: 24); with it (the default) r = 9 at 200
 //! iterations has P_low 0.0084 and radial peak 2.73 at f/√N = 1.08.

@@ -1,7 +1,7 @@
 //! The shipped offset tables against the issue-5 targets (METRICS.md protocol).
 //!
-//! One representative check runs in CI (the blue table's P_low and peak at rank range r = 18,
-//! plus the camera density error); the whole set is `#[ignore]` (minutes in release):
+//! One representative check runs in CI (the blue table's P_low and peak at rank ranges r = 1
+//! and 18, plus the camera density error); the whole set is `#[ignore]` (minutes in release):
 //! `cargo test --release -p trihex-tests --test e2e lut_targets -- --include-ignored --nocapture`.
 //!
 //! Protocol: uniform windows of N ≈ 4096 points sampled through the table exactly at one
@@ -107,16 +107,32 @@ fn blue() -> &'static trihex::lut::OffsetLut {
     shipped::load("blue", default_library()).expect("the shipped blue table")
 }
 
-/// P_low and the radial peak at r = 18 (the radial curve's ±0.3 is not met yet: see the
-/// ignored test below).
+/// P_low and the radial peak at r = 1 (the fewest points per parent, the hardest column to
+/// fit) and r = 18 (the radial curve's ±0.3 is not met yet: see the ignored test below).
 #[test]
-fn blue_table_meets_the_low_frequency_and_peak_targets_at_r18_and_centroids_do_not() {
+fn blue_table_meets_the_low_frequency_and_peak_targets_at_r1_and_r18_and_centroids_do_not() {
     let reference = gbn();
-    let failures = blue_failures(&column_quality(&blue(), 18), &reference, false);
+    let failures: Vec<String> = [1, 18]
+        .into_iter()
+        .flat_map(|r| blue_failures(&column_quality(&blue(), r), &reference, false))
+        .collect();
     assert!(failures.is_empty(), "{failures:?}");
     // Control: tile centroids at the same column fail (measured P_low 0.20, peak 1.24).
     let centroids = CentroidOffsets::new(default_library());
     assert!(!blue_failures(&column_quality(&centroids, 18), &reference, false).is_empty());
+}
+
+/// P_low and the radial peak at every rank range of the issue (met since the low columns'
+/// windows hold 320 000 points: r = 1 P_low 0.0061, peak 2.62; r = 9 peak 2.68).
+#[test]
+#[ignore = "minutes: every rank range"]
+fn blue_table_meets_the_low_frequency_and_peak_targets_at_every_rank_range() {
+    let reference = gbn();
+    let failures: Vec<String> = [1, 9, 18, 27, 36]
+        .into_iter()
+        .flat_map(|r| blue_failures(&column_quality(&blue(), r), &reference, false))
+        .collect();
+    assert!(failures.is_empty(), "{failures:?}");
 }
 
 #[test]
