@@ -261,17 +261,6 @@ pub fn rebake(
     cancel: &AtomicBool,
     progress: impl FnMut(&Progress),
 ) -> Result<OffsetLut, BakeError> {
-    let lambda = library.subdivision().lambda() as usize;
-    let mut seen = vec![false; lambda];
-    for &c in columns {
-        if c == 0 || c >= lambda || std::mem::replace(&mut seen[c], true) {
-            return Err(BakeError::Parameter {
-                name: "column",
-                value: c as f64,
-                expected: "each column once, in 1 … λ − 1",
-            });
-        }
-    }
     let design = base.design();
     let table = bake_over(library, design, objective, params, columns, base.offsets(), cancel, progress)?;
     Ok(OffsetLut::from_offsets(library, design, &table, meta)?)
@@ -292,6 +281,8 @@ fn bake_over(
     cancel: &AtomicBool,
     mut progress: impl FnMut(&Progress),
 ) -> Result<Vec<DVec2>, BakeError> {
+    // Before `with_columns` indexes rows by column.
+    check_columns(columns, library.subdivision().lambda() as usize)?;
     let start = initial_offsets(library, KeyDesign::Shape);
     if design == KeyDesign::Shape {
         let start = with_columns(library, base, &start, columns);
@@ -336,6 +327,19 @@ fn with_columns(
     base
 }
 
+/// Refuses a column outside 1 … `lambda` − 1 or given twice.
+fn check_columns(columns: &[usize], lambda: usize) -> Result<(), BakeError> {
+    let mut seen = vec![false; lambda];
+    match columns.iter().find(|&&c| c == 0 || c >= lambda || std::mem::replace(&mut seen[c], true)) {
+        Some(&c) => Err(BakeError::Parameter {
+            name: "column",
+            value: c as f64,
+            expected: "each column once, in 1 … λ − 1",
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Parents of the shape-key stage of a two-stage bake, at least.
 const COARSE_MIN_PARENTS: usize = 4_000;
 
@@ -344,7 +348,7 @@ fn work_of(columns: &[usize], params: &BakeParams) -> u64 {
     columns.iter().map(|&r| (r * params.parents_for(r) * params.iterations) as u64).sum()
 }
 
-/// [`bake`] of the given `columns` only (each in 1 … λ − 1), starting from `table` (offsets
+/// [`bake`] of the given `columns` only (each in 1 … λ − 1, once), starting from `table` (offsets
 /// in [`OffsetLut::offsets`] layout for `design`); the other columns are returned as given.
 #[allow(clippy::too_many_arguments)]
 pub fn bake_columns(
@@ -364,10 +368,8 @@ pub fn bake_columns(
     if table.len() != rows * per_row {
         return Err(TableError::Length { got: table.len(), expected: rows * per_row }.into());
     }
-    if let Some(&c) = columns.iter().find(|&&c| c == 0 || c >= lambda) {
-        return Err(BakeError::Parameter { name: "column", value: c as f64, expected: "in 1 … λ − 1" });
-    }
-    // The expected count (as [`work`]), so that progress totals are known before windows exist.
+    check_columns(columns, lambda)?;
+    // The expected count, so that progress totals are known before windows exist.
     let total = work_of(columns, params);
     let mut done = 0;
     let starts = initial_offsets(library, design);

@@ -17,6 +17,7 @@ use super::bake::{bake_columns, initial_offsets, refine_offsets};
 use super::eval::{gbn_reference, max_radial_deviation, quality, uniform_windows};
 use super::*;
 use crate::sampling::{CentroidOffsets, Sampler};
+use crate::spectrum::band_power;
 use crate::tiling::shipped::{LibraryKey, library};
 
 fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
@@ -156,21 +157,10 @@ fn measure_bake() {
             .ok()
             .and_then(|t| t.strip_prefix("step:").and_then(|v| v.parse::<f64>().ok()))
         {
-            let band = |lo: f64, hi: f64| {
-                let v: Vec<f64> = q
-                    .radial
-                    .f_over_sqrt_n
-                    .iter()
-                    .zip(&q.radial.power)
-                    .filter(|(f, _)| **f >= lo && **f < hi)
-                    .map(|(_, p)| *p)
-                    .collect();
-                v.iter().sum::<f64>() / v.len().max(1) as f64
-            };
             eprintln!(
                 "      step: below 0.9ν0 {:.4}, above 1.3ν0 {:.3}",
-                band(0.0, 0.9 * nu0),
-                band(1.3 * nu0, 3.0)
+                band_power(&q.radial, 0.0, 0.9 * nu0),
+                band_power(&q.radial, 1.3 * nu0, 3.0)
             );
         }
     }
@@ -207,14 +197,11 @@ fn measure_table() {
         let dev = max_radial_deviation(&q.radial, &reference.radial, 2.5);
         eprint!("r={column:2}: p_low {:.4} peak {:.2}@{:.3} dev {dev:.2}", q.p_low, q.peak, q.peak_at);
         if let Some(nu0) = nu0 {
-            let band = |lo: f64, hi: f64| {
-                let v: Vec<f64> = (q.radial.f_over_sqrt_n.iter().zip(&q.radial.power))
-                    .filter(|(f, _)| (lo..hi).contains(*f))
-                    .map(|(_, p)| *p)
-                    .collect();
-                v.iter().sum::<f64>() / v.len().max(1) as f64
-            };
-            eprint!(" | below 0.9ν0 {:.4} above 1.3ν0 {:.3}", band(0.0, 0.9 * nu0), band(1.3 * nu0, 3.0));
+            eprint!(
+                " | below 0.9ν0 {:.4} above 1.3ν0 {:.3}",
+                band_power(&q.radial, 0.0, 0.9 * nu0),
+                band_power(&q.radial, 1.3 * nu0, 3.0)
+            );
         }
         eprintln!();
     }

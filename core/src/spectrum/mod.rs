@@ -26,8 +26,8 @@ pub use periodogram::{Method, Periodogram, periodogram, periodogram_naive};
 pub use radial::{ANNULUS_WIDTH, RadialSpectrum, annulus_of, radial_spectrum};
 pub use scalars::{
     ANISOTROPY_BAND, NU_EFF_HIGH, NU_EFF_LOW, OMEGA_ONSET_POWER, OMEGA_WINDOW, P_LOW_F_HI, PEAK_K_LO,
-    SpectrumOptions, SpectrumReport, SpectrumSummary, analyze, anisotropy_stats, effective_nyquist,
-    low_frequency_power, low_frequency_power_disk, oscillation, radial_peak,
+    SpectrumOptions, SpectrumReport, SpectrumSummary, analyze, anisotropy_stats, band_power,
+    effective_nyquist, low_frequency_power, low_frequency_power_disk, oscillation, radial_peak,
 };
 
 #[cfg(test)]

@@ -33,11 +33,19 @@ pub const PEAK_K_LO: f64 = 3.0;
 /// ([`low_frequency_power_disk`]) gives 0.33 and 0.080 on the same curves. NaN if no annulus
 /// lies in the band.
 pub fn low_frequency_power(radial: &RadialSpectrum, f_hi_over_sqrt_n: f64) -> f64 {
+    band_power(radial, f64::NEG_INFINITY, f_hi_over_sqrt_n)
+}
+
+/// The mean of the radial power over the annuli whose centre f/√N lies in [`lo`, `hi`) (each
+/// annulus weighted equally, NaN annuli skipped), relative to white noise; NaN if no annulus
+/// lies in the band. A step target's bands are `band_power(r, 0, 0.9·ν0)` and
+/// `band_power(r, 1.3·ν0, 3)`.
+pub fn band_power(radial: &RadialSpectrum, lo: f64, hi: f64) -> f64 {
     let sel: Vec<f64> = radial
         .f_over_sqrt_n
         .iter()
         .zip(&radial.power)
-        .filter(|&(&f, p)| f < f_hi_over_sqrt_n && !p.is_nan())
+        .filter(|&(&f, p)| (lo..hi).contains(&f) && !p.is_nan())
         .map(|(_, &p)| p)
         .collect();
     if sel.is_empty() { f64::NAN } else { sel.iter().sum::<f64>() / sel.len() as f64 }

@@ -151,19 +151,6 @@ fn blue_table_meets_the_blue_noise_targets_at_every_rank_range() {
     assert!(failures.is_empty(), "{failures:?}");
 }
 
-/// Mean radial power of `q` over f/√N ∈ [lo, hi).
-fn band(q: &ColumnQuality, lo: f64, hi: f64) -> f64 {
-    let values: Vec<f64> = q
-        .radial
-        .f_over_sqrt_n
-        .iter()
-        .zip(&q.radial.power)
-        .filter(|(f, _)| (lo..hi).contains(*f))
-        .map(|(_, p)| *p)
-        .collect();
-    values.iter().sum::<f64>() / values.len().max(1) as f64
-}
-
 #[test]
 #[ignore = "minutes: every rank range of the step table"]
 fn step_table_meets_the_step_targets_at_every_rank_range() {
@@ -189,9 +176,12 @@ fn step_table_meets_the_step_targets_at_every_rank_range() {
         let sets = column_sets(&table, column);
         plot(&format!("step_r{column}"), &sets, &["step_optimizer"]);
         let q = quality(column, &sets, 3.0);
-        let (below, above) = (band(&q, 0.0, 0.9 * nu0), band(&q, 1.3 * nu0, 3.0));
+        let (below, above) = (
+            spectrum::band_power(&q.radial, 0.0, 0.9 * nu0),
+            spectrum::band_power(&q.radial, 1.3 * nu0, 3.0),
+        );
         eprintln!("r = {column:2}: mean power below 0.9·ν0 {below:.4}, above 1.3·ν0 {above:.3}");
-        if below > 0.05 || (above - 1.0).abs() > 0.2 {
+        if !(below <= 0.05 && (above - 1.0).abs() <= 0.2) {
             failures.push(format!("r = {column}: below {below:.4}, above {above:.3}"));
         }
     }
