@@ -18,7 +18,7 @@ done
 
 display=:$(( 90 + RANDOM % 9 ))
 home=$(mktemp -d)   # fresh settings: the app starts on the default image
-Xvfb "$display" -screen 0 1400x900x24 -nolisten tcp >/dev/null 2>&1 &
+Xvfb "$display" -screen 0 1400x900x24 -nolisten tcp -noreset >/dev/null 2>&1 &
 xvfb=$!
 app=
 cleanup() {
