@@ -4,13 +4,14 @@
 //! Order of work: the target, key design, parameters and tiling are checked and the output
 //! path is probed (`Outputs::check`) before the bake starts, so a typo fails in milliseconds,
 //! not after minutes. The bake reports progress on stderr (a bar with ETA when stderr is a
-//! terminal) and polls a cancel flag that Ctrl-C sets; a cancelled or failed bake writes
+//! terminal, otherwise a line per 5 % of the work with the ETA) and polls a cancel flag that Ctrl-C sets; a cancelled or failed bake writes
 //! nothing. The table is written only after a successful bake, atomically (temporary file and
 //! rename), so the output is either the whole table or absent — never partial.
 //!
 //! The result is a pure function of the tiling, target, key design, parameters and seed:
 //! the same command gives byte-identical files.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -139,12 +140,14 @@ pub fn run(args: &Args) -> Result<()> {
     .context("installing the Ctrl-C handler")?;
     let bar = progress_bar();
     let start = Instant::now();
+    let mut log = ProgressLog::new(!std::io::stderr().is_terminal(), start);
     let show = |p: &Progress| {
         if bar.length() != Some(p.total.max(1)) {
             bar.set_length(p.total.max(1));
         }
         bar.set_position(p.done.min(p.total));
         bar.set_message(format!("column {}", p.column));
+        log.report(p);
     };
     let baked = match &base {
         None => bake(lib, design, &objective, &params, meta, &CANCEL, show),
@@ -258,8 +261,48 @@ fn parse_columns(list: &str, lambda: usize) -> Result<Vec<usize>> {
     Ok(columns)
 }
 
+/// Progress as plain lines on stderr when it is not a terminal (a log file, CI, `nohup`),
+/// where the bar is hidden: one line per twentieth of the bake's work, with the column, the
+/// elapsed time and the ETA (elapsed × remaining work / work done).
+struct ProgressLog {
+    enabled: bool,
+    start: Instant,
+    /// The last twentieth reported.
+    reported: u64,
+}
+
+impl ProgressLog {
+    fn new(enabled: bool, start: Instant) -> ProgressLog {
+        ProgressLog { enabled, start, reported: 0 }
+    }
+
+    fn report(&mut self, p: &Progress) {
+        let total = p.total.max(1);
+        let twentieth = p.done.min(total) * 20 / total;
+        if !self.enabled || twentieth <= self.reported {
+            return;
+        }
+        self.reported = twentieth;
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let eta = elapsed * (total - p.done.min(total)) as f64 / p.done.max(1) as f64;
+        eprintln!(
+            "trihex: baking column {}: {:3}% of the work, {} elapsed, ETA {}",
+            p.column,
+            twentieth * 5,
+            hms(elapsed),
+            hms(eta)
+        );
+    }
+}
+
+/// `seconds` as h:mm:ss.
+fn hms(seconds: f64) -> String {
+    let s = seconds.round() as u64;
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+}
+
 /// The progress bar on stderr: fraction of the bake's work, elapsed time and ETA (hidden when
-/// stderr is not a terminal).
+/// stderr is not a terminal; [`ProgressLog`] writes lines then).
 fn progress_bar() -> ProgressBar {
     let bar = ProgressBar::new(1);
     let style = ProgressStyle::with_template(

@@ -1,12 +1,12 @@
 //! Offset-table files (`.thl`): an [`OffsetLut`] as a versioned little-endian binary file with
 //! a checksum, tied to the rule library it was baked for.
 //!
-//! # Layout (format version 2)
+//! # Layout (format version 3)
 //!
 //! ```text
 //! offset   size          field
 //! 0        8             magic b"TRIHEXLT"
-//! 8        4             format version (u32) = 2
+//! 8        4             format version (u32) = 3
 //! 12       4             λ (u32)
 //! 16       4             m, polyhex size (u32)
 //! 20       4             S, shape count (u32)
@@ -19,37 +19,45 @@
 //! 48       8             bake seed (u64)
 //! 56       4             metadata length M (u32, ≤ 65 536)
 //! 60       M             metadata, UTF-8 "key=value" lines: target, optimizer, params, version
-//! 60+M     4             distinct rows U (u32, 1 ≤ U ≤ R)
-//! 64+M     4·R           per row, the index (u32 < U) of its content among the distinct rows
-//! 64+M+4R  2·U·E         the distinct rows, in order of first use, each column 1 … λ−1,
-//!                        rank < column: x i8, y i8 (steps of q_r from the start position,
-//!                        see table::quantum)
+//! 60+M     …             per column c = 1 … λ−1, one section:
+//!            4             distinct segments U_c (u32, 1 ≤ U_c ≤ R)
+//!            w·R           per row, the index (< U_c) of its column-c segment among the
+//!                          distinct ones; w = 2 (u16) if U_c ≤ 65 536, else 4 (u32)
+//!            2·c·U_c       the distinct segments, in order of first use: c entries
+//!                          (ranks 0 … c−1), each x i8, y i8 (steps of q_c from the start
+//!                          position, see table::quantum)
 //! end−4    4             CRC-32 (IEEE) of every byte before it
 //! ```
 //!
-//! Rows with the same content are stored once: a fine key has many rows that its bake's
-//! window saw too rarely to move from the coarser key's start (about a third of the
-//! position-key rows of the shipped `blue`), and the format keeps them from taking space
-//! twice. Version 1 (the same header, then the R rows themselves, no index) is still read.
+//! A row's column-c segment (the offsets of the c children of a parent in rank range c) is
+//! stored once however many rows share it. A fine key has many rows whose low or high
+//! columns its bake's window saw too rarely to move from the coarser key's start, and
+//! rows whose columns differ only in part: per column, the shipped `blue`'s 15 059 rows
+//! have 9 136 … 14 867 distinct segments, and the file is 14.4 MB where whole distinct rows
+//! (version 2) took 20.1 MB.
+//!
+//! Older versions are still read: version 1 has the R rows themselves after the metadata
+//! (E entries each, column-major triangle as above); version 2 has U (distinct rows,
+//! u32), the row index (u32 per row) and the U distinct rows.
 //!
 //! [`decode`] checks the magic, the version, the header against the library (λ, m, S and the
-//! library checksum: a table baked for other rules is refused), the length the header calls
-//! for (before allocating), the checksum, then the metadata and the row index (every index
-//! in range, distinct rows numbered in order of first use, no two alike). The encoding is
-//! canonical: decoding then encoding gives the same bytes.
+//! library checksum: a table baked for other rules is refused), the length the header and
+//! the section counts call for (before allocating), the checksum, then the metadata and every
+//! index (in range, distinct content numbered in order of first use, no two alike). The
+//! encoding is canonical: decoding then encoding gives the same bytes.
 
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use super::key::KeyDesign;
-use super::table::{LutMeta, OffsetLut, STEPS_PER_SPACING, TableError, entries_per_row};
+use super::table::{LutMeta, OffsetLut, STEPS_PER_SPACING, TableError, entries_per_row, entry};
 use crate::tiling::RuleLibrary;
 use crate::tiling::library_file::encode as encode_library;
 
 /// Magic bytes opening a table file.
 pub const MAGIC: &[u8; 8] = b"TRIHEXLT";
 /// The format version this build writes.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 /// The oldest format version this build reads (version 1: no row index).
 pub const OLDEST_VERSION: u32 = 1;
 /// Bytes before the metadata.
@@ -127,9 +135,10 @@ pub fn library_checksum(library: &RuleLibrary) -> u32 {
 /// The file bytes of `lut`, baked for `library`.
 pub fn encode(library: &RuleLibrary, lut: &OffsetLut) -> Vec<u8> {
     let meta = meta_text(lut.meta());
+    let lambda = library.subdivision().lambda();
+    let per_row = entries_per_row(lambda as usize);
     let mut out = Vec::with_capacity(HEADER + meta.len() + lut.stored_bytes() + 4);
     out.extend_from_slice(MAGIC);
-    let lambda = library.subdivision().lambda();
     for v in [VERSION, lambda, library.shapes().polyhexes().cell_count() as u32, library.rules().len() as u32]
     {
         out.extend_from_slice(&v.to_le_bytes());
@@ -137,24 +146,97 @@ pub fn encode(library: &RuleLibrary, lut: &OffsetLut) -> Vec<u8> {
     out.extend_from_slice(&library_checksum(library).to_le_bytes());
     out.extend_from_slice(&[lut.design().tag(), 0, 0, 0]);
     out.extend_from_slice(&(lut.rows() as u32).to_le_bytes());
-    out.extend_from_slice(&(entries_per_row(lambda as usize) as u32).to_le_bytes());
+    out.extend_from_slice(&(per_row as u32).to_le_bytes());
     out.extend_from_slice(&STEPS_PER_SPACING.to_le_bytes());
     out.extend_from_slice(&lut.meta().seed.to_le_bytes());
     out.extend_from_slice(&(meta.len() as u32).to_le_bytes());
     out.extend_from_slice(meta.as_bytes());
-    let (index, distinct) = distinct_rows(lut.fixed(), entries_per_row(lambda as usize));
-    out.extend_from_slice(&(distinct.len() as u32).to_le_bytes());
-    for i in index {
-        out.extend_from_slice(&i.to_le_bytes());
-    }
-    for row in distinct {
-        for v in row {
+    for column in 1..lambda as usize {
+        let first = entry(column, 0);
+        let segments = lut.fixed().chunks_exact(per_row).map(|row| &row[first..first + column]);
+        let (index, distinct) = first_use_index(segments);
+        out.extend_from_slice(&(distinct.len() as u32).to_le_bytes());
+        if index_width(distinct.len()) == 2 {
+            index.iter().for_each(|&i| out.extend_from_slice(&(i as u16).to_le_bytes()));
+        } else {
+            index.iter().for_each(|&i| out.extend_from_slice(&i.to_le_bytes()));
+        }
+        for v in distinct.into_iter().flatten() {
             out.extend_from_slice(&[v[0] as u8, v[1] as u8]);
         }
     }
     let crc = crc32fast::hash(&out);
     out.extend_from_slice(&crc.to_le_bytes());
     out
+}
+
+/// Bytes per index entry of a version-3 section with `distinct` segments.
+fn index_width(distinct: usize) -> usize {
+    if distinct <= 1 << 16 { 2 } else { 4 }
+}
+
+/// Where a file's offsets lie, by format version: its structure, read before the checksum
+/// is checked (every count bounded, every extent inside the file).
+enum Layout {
+    /// Version 1: the rows themselves, from this offset.
+    Rows(usize),
+    /// Version 2: the row index (u32 per row) at `index`, then `distinct` whole rows.
+    DistinctRows { index: usize, distinct: usize },
+    /// Version 3: one section per column 1 … λ − 1.
+    Columns(Vec<Section>),
+}
+
+/// One column's part of a version-3 file.
+struct Section {
+    /// The column c (1 … λ − 1): its segments have c entries.
+    column: usize,
+    /// Its distinct segments U_c.
+    distinct: usize,
+    /// Where its index (`index_width(distinct)` bytes per row) starts; its segments follow.
+    index: usize,
+}
+
+/// Reads the layout of the body that starts at `start` and the offset of the checksum that
+/// should follow it, refusing counts out of range and extents past the file's end.
+fn layout(
+    bytes: &[u8],
+    version: u32,
+    start: usize,
+    rows: usize,
+    lambda: usize,
+) -> Result<(Layout, usize), LutFileError> {
+    let per_row = entries_per_row(lambda);
+    // The count at `at` (u32) and the bytes that must follow it, or the file is short.
+    let count_at = |at: usize| -> Result<usize, LutFileError> {
+        if bytes.len() < at + 8 {
+            return Err(LutFileError::Length { got: bytes.len(), expected: at + 8 });
+        }
+        Ok(u32::from_le_bytes(bytes[at..at + 4].try_into().expect("4 bytes")) as usize)
+    };
+    match version {
+        1 => Ok((Layout::Rows(start), start + 2 * rows * per_row)),
+        2 => {
+            let distinct = count_at(start)?;
+            if distinct == 0 || distinct > rows {
+                return Err(LutFileError::Field { field: "distinct rows", value: distinct as u64 });
+            }
+            let end = start + 4 + 4 * rows + 2 * distinct * per_row;
+            Ok((Layout::DistinctRows { index: start + 4, distinct }, end))
+        }
+        _ => {
+            let mut sections = Vec::with_capacity(lambda - 1);
+            let mut at = start;
+            for column in 1..lambda {
+                let distinct = count_at(at)?;
+                if distinct == 0 || distinct > rows {
+                    return Err(LutFileError::Field { field: "distinct segments", value: distinct as u64 });
+                }
+                sections.push(Section { column, distinct, index: at + 4 });
+                at += 4 + index_width(distinct) * rows + 2 * column * distinct;
+            }
+            Ok((Layout::Columns(sections), at))
+        }
+    }
 }
 
 /// Decodes and validates a table for `library` (module docs).
@@ -188,8 +270,9 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
     if bytes[29..32] != [0, 0, 0] {
         return Err(LutFileError::Field { field: "padding", value: u64::from(u32_at(28) >> 8) });
     }
-    let rows = design.rows(library.rules().len(), lambda as usize);
-    let per_row = entries_per_row(lambda as usize);
+    let lambda = lambda as usize;
+    let rows = design.rows(library.rules().len(), lambda);
+    let per_row = entries_per_row(lambda);
     if u32_at(32) as usize != rows {
         return Err(LutFileError::Field { field: "rows", value: u32_at(32).into() });
     }
@@ -204,28 +287,12 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
     if meta_len > MAX_META {
         return Err(LutFileError::Field { field: "metadata length", value: meta_len as u64 });
     }
-    let body_start = HEADER + meta_len;
-    // Version 1: the rows themselves; version 2: U, the row index, the distinct rows.
-    let (index_start, distinct) = if version == 1 {
-        (body_start, rows)
-    } else {
-        if bytes.len() < body_start + 4 {
-            return Err(LutFileError::Length { got: bytes.len(), expected: body_start + 8 });
-        }
-        let distinct = u32_at(body_start) as usize;
-        if distinct == 0 || distinct > rows {
-            return Err(LutFileError::Field { field: "distinct rows", value: distinct as u64 });
-        }
-        (body_start + 4, distinct)
-    };
-    let rows_start = if version == 1 { index_start } else { index_start + 4 * rows };
-    let expected = rows_start + 2 * distinct * per_row + 4;
-    if bytes.len() != expected {
-        return Err(LutFileError::Length { got: bytes.len(), expected });
+    let (layout, end) = layout(bytes, version, HEADER + meta_len, rows, lambda)?;
+    if bytes.len() != end + 4 {
+        return Err(LutFileError::Length { got: bytes.len(), expected: end + 4 });
     }
-    let body = &bytes[..expected - 4];
-    let stored = u32::from_le_bytes(bytes[expected - 4..].try_into().expect("4 bytes"));
-    let computed = crc32fast::hash(body);
+    let stored = u32::from_le_bytes(bytes[end..].try_into().expect("4 bytes"));
+    let computed = crc32fast::hash(&bytes[..end]);
     if stored != computed {
         return Err(LutFileError::Checksum { stored, computed });
     }
@@ -233,31 +300,56 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
         .map_err(|e| LutFileError::Meta(format!("not UTF-8: {e}")))?;
     let mut meta = parse_meta(text)?;
     meta.seed = seed;
-    let stored_rows: Vec<&[u8]> = bytes[rows_start..expected - 4].chunks_exact(2 * per_row).collect();
-    let index: Vec<usize> = if version == 1 {
-        (0..rows).collect()
-    } else {
-        let index: Vec<usize> = (0..rows).map(|r| u32_at(index_start + 4 * r) as usize).collect();
-        check_row_index(&index, &stored_rows)?;
-        index
+    let pairs = |b: &[u8]| b.chunks_exact(2).map(|c| [c[0] as i8, c[1] as i8]).collect::<Vec<_>>();
+    let data = match layout {
+        Layout::Rows(at) => pairs(&bytes[at..end]),
+        Layout::DistinctRows { index, distinct } => {
+            let rows_at = index + 4 * rows;
+            let stored: Vec<&[u8]> =
+                bytes[rows_at..rows_at + 2 * distinct * per_row].chunks_exact(2 * per_row).collect();
+            let index: Vec<usize> = (0..rows).map(|r| u32_at(index + 4 * r) as usize).collect();
+            check_index(&index, &stored, ["row index", "distinct rows (unused)", "distinct row (repeated)"])?;
+            index.iter().flat_map(|&i| pairs(stored[i])).collect()
+        }
+        Layout::Columns(sections) => {
+            let mut data = vec![[0i8; 2]; rows * per_row];
+            for Section { column, distinct, index } in sections {
+                let width = index_width(distinct);
+                let segments_at = index + width * rows;
+                let stored: Vec<&[u8]> = bytes[segments_at..segments_at + 2 * column * distinct]
+                    .chunks_exact(2 * column)
+                    .collect();
+                let index: Vec<usize> = bytes[index..segments_at]
+                    .chunks_exact(width)
+                    .map(|b| match *b {
+                        [lo, hi] => usize::from(u16::from_le_bytes([lo, hi])),
+                        _ => u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize,
+                    })
+                    .collect();
+                check_index(
+                    &index,
+                    &stored,
+                    ["segment index", "distinct segments (unused)", "distinct segment (repeated)"],
+                )?;
+                let first = entry(column, 0);
+                for (row, &i) in data.chunks_exact_mut(per_row).zip(&index) {
+                    row[first..first + column].copy_from_slice(&pairs(stored[i]));
+                }
+            }
+            data
+        }
     };
-    let mut data = Vec::with_capacity(rows * per_row);
-    for i in index {
-        data.extend(stored_rows[i].chunks_exact(2).map(|c| [c[0] as i8, c[1] as i8]));
-    }
     Ok(OffsetLut::from_fixed(library, design, data, meta)?)
 }
 
-/// The rows of `data` (`per_row` entries each) as an index per row into the distinct rows,
-/// numbered in order of first use.
-fn distinct_rows(data: &[[i8; 2]], per_row: usize) -> (Vec<u32>, Vec<&[[i8; 2]]>) {
+/// `items` as an index per item into the distinct ones, numbered in order of first use.
+fn first_use_index<'a>(items: impl Iterator<Item = &'a [[i8; 2]]>) -> (Vec<u32>, Vec<&'a [[i8; 2]]>) {
     let mut seen: HashMap<&[[i8; 2]], u32> = HashMap::new();
     let mut distinct = Vec::new();
-    let index = data
-        .chunks_exact(per_row)
-        .map(|row| {
-            *seen.entry(row).or_insert_with(|| {
-                distinct.push(row);
+    let index = items
+        .map(|item| {
+            *seen.entry(item).or_insert_with(|| {
+                distinct.push(item);
                 distinct.len() as u32 - 1
             })
         })
@@ -265,24 +357,25 @@ fn distinct_rows(data: &[[i8; 2]], per_row: usize) -> (Vec<u32>, Vec<&[[i8; 2]]>
     (index, distinct)
 }
 
-/// Refuses a row index that [`distinct_rows`] would not have written: an index out of
-/// range, distinct rows not numbered in order of first use, or two distinct rows alike.
-fn check_row_index(index: &[usize], stored: &[&[u8]]) -> Result<(), LutFileError> {
+/// Refuses an index that [`first_use_index`] would not have written: an index out of range,
+/// distinct content not numbered in order of first use, or two distinct items alike.
+/// `fields` names, for the error, the index, an unused item and a repeated one.
+fn check_index(index: &[usize], stored: &[&[u8]], fields: [&'static str; 3]) -> Result<(), LutFileError> {
     let mut next = 0;
     for &i in index {
         if i > next || i >= stored.len() {
-            return Err(LutFileError::Field { field: "row index", value: i as u64 });
+            return Err(LutFileError::Field { field: fields[0], value: i as u64 });
         }
         if i == next {
             next += 1;
         }
     }
     if next != stored.len() {
-        return Err(LutFileError::Field { field: "distinct rows (unused)", value: stored.len() as u64 });
+        return Err(LutFileError::Field { field: fields[1], value: stored.len() as u64 });
     }
     let mut seen = HashSet::with_capacity(stored.len());
-    if let Some(dup) = stored.iter().position(|row| !seen.insert(*row)) {
-        return Err(LutFileError::Field { field: "distinct row (repeated)", value: dup as u64 });
+    if let Some(dup) = stored.iter().position(|item| !seen.insert(*item)) {
+        return Err(LutFileError::Field { field: fields[2], value: dup as u64 });
     }
     Ok(())
 }

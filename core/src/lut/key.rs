@@ -18,8 +18,8 @@
 //! GBN optimizer itself     0.0002/3.81 (every N)
 //! ```
 //!
-//! Sizes are decoded (every row); a format-2 file stores each distinct row once (the shipped
-//! position table: 15 044 distinct rows, 20.1 MB). \* 8 156 of its 15 059 rows occur (10.9 MB if stored compactly). † Shape stage and
+//! Sizes are decoded (every row); a format-3 file stores each column's distinct segments once
+//! (the shipped position table: 9 136 … 14 867 distinct segments per column, 14.4 MB). \* 8 156 of its 15 059 rows occur (10.9 MB if stored compactly). † Shape stage and
 //! shape-rank stage at 40 000 parents each (835 s + 769 s) while another build ran; r = 9 and
 //! 27: 0.0090/2.06 and 0.0074/2.46.
 //!

@@ -206,3 +206,18 @@ fn measure_table() {
         eprintln!();
     }
 }
+
+/// `cargo test --release -p trihex --lib rewrite_table -- --ignored --nocapture` with
+/// `LOAD=IN.thl OUT=OUT.thl`: the table of `IN` (any format version this build reads) written
+/// in this build's format, every offset unchanged (checked by decoding the result).
+#[test]
+#[ignore]
+fn rewrite_table() {
+    let lib = library(LibraryKey::default()).unwrap();
+    let (from, to) = (std::env::var("LOAD").unwrap(), std::env::var("OUT").unwrap());
+    let lut = read_lut(std::path::Path::new(&from), lib).unwrap();
+    write_lut(std::path::Path::new(&to), lib, &lut).unwrap();
+    assert_eq!(read_lut(std::path::Path::new(&to), lib).unwrap(), lut);
+    let len = |p: &str| std::fs::metadata(p).unwrap().len();
+    eprintln!("{from} ({} bytes) -> {to} ({} bytes)", len(&from), len(&to));
+}

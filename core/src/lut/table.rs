@@ -210,8 +210,8 @@ impl OffsetLut {
         &self.meta
     }
 
-    /// Bytes the offsets take in memory, every row stored (a file stores each distinct row
-    /// once, see [`super::file`]).
+    /// Bytes the offsets take in memory, every row stored (a file stores each row's
+    /// distinct column segments once, see [`super::file`]).
     pub fn stored_bytes(&self) -> usize {
         self.data.len() * 2
     }

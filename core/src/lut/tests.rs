@@ -407,11 +407,39 @@ fn repeating_table() -> OffsetLut {
     OffsetLut::from_fixed(lib(), KeyDesign::Position, data, tiny_meta()).unwrap()
 }
 
-/// Offsets of the metadata's end and of the distinct rows in a version-2 file of `lut`.
-fn body_offsets(bytes: &[u8], lut: &OffsetLut) -> (usize, usize) {
-    let meta_len = u32::from_le_bytes(bytes[56..60].try_into().unwrap()) as usize;
-    let body = 60 + meta_len;
-    (body, body + 4 + 4 * lut.rows())
+/// The end of the metadata (the body's start) of a table file.
+fn body_start(bytes: &[u8]) -> usize {
+    60 + u32::from_le_bytes(bytes[56..60].try_into().unwrap()) as usize
+}
+
+/// One column's section of a version-3 file: where its count is, the count, the index width.
+#[derive(Clone, Copy, Debug)]
+struct Section {
+    at: usize,
+    distinct: usize,
+    width: usize,
+}
+
+impl Section {
+    /// Where row `row`'s index entry is.
+    fn index_at(&self, row: usize) -> usize {
+        self.at + 4 + self.width * row
+    }
+}
+
+/// The sections of a version-3 file of `lut`, columns 1 … λ − 1 (walked by hand, not by the
+/// decoder under test).
+fn sections(bytes: &[u8], lut: &OffsetLut) -> Vec<Section> {
+    let mut at = body_start(bytes);
+    (1..lut.lambda())
+        .map(|column| {
+            let distinct = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+            let width = if distinct <= 1 << 16 { 2 } else { 4 };
+            let section = Section { at, distinct, width };
+            at += 4 + width * lut.rows() + 2 * column * distinct;
+            section
+        })
+        .collect()
 }
 
 /// Rewrites the trailing CRC-32 so that only the structural checks can refuse `bytes`.
@@ -422,85 +450,123 @@ fn reseal(bytes: &mut [u8]) {
 }
 
 #[test]
-fn repeated_rows_are_stored_once_and_read_back_whole() {
+fn repeated_segments_are_stored_once_per_column_and_read_back_whole() {
     let lut = repeating_table();
-    let per_row = table::entries_per_row(lut.lambda());
     let bytes = encode(lib(), &lut);
-    let (body, rows_start) = body_offsets(&bytes, &lut);
-    assert_eq!(u32::from_le_bytes(bytes[body..body + 4].try_into().unwrap()), 5);
-    assert_eq!(bytes.len(), rows_start + 5 * 2 * per_row + 4, "five distinct rows stored");
+    let per_column = sections(&bytes, &lut);
+    assert!(per_column.iter().all(|s| s.distinct == 5 && s.width == 2), "{per_column:?}");
+    let columns = lut.lambda() - 1;
+    let expected =
+        body_start(&bytes) + (4 + 2 * lut.rows()) * columns + 5 * 2 * lut.fixed().len() / lut.rows() + 4;
+    assert_eq!(bytes.len(), expected, "five distinct segments per column stored");
     let back = decode(lib(), &bytes).unwrap();
     assert_eq!(back, lut);
     assert_eq!(encode(lib(), &back), bytes, "canonical");
-    // Control: a table without repeats stores every row.
+    // Rows that differ in one column only share every other column's segment.
+    let per_row = table::entries_per_row(lut.lambda());
+    let mut one_column = vec![[3i8, -4]; lut.fixed().len()];
+    for (r, row) in one_column.chunks_exact_mut(per_row).enumerate() {
+        row[table::entry(7, 2)] = [(r % 100) as i8, 1];
+    }
+    let one = OffsetLut::from_fixed(lib(), KeyDesign::Position, one_column, tiny_meta()).unwrap();
+    let bytes = encode(lib(), &one);
+    let counts: Vec<usize> = sections(&bytes, &one).iter().map(|s| s.distinct).collect();
+    assert_eq!(counts[6], 100);
+    assert!(counts.iter().enumerate().all(|(i, &c)| c == if i == 6 { 100 } else { 1 }), "{counts:?}");
+    assert_eq!(decode(lib(), &bytes).unwrap(), one);
+    // Control: a table without repeats stores every row's segment in every column.
     let rows = KeyDesign::Shape.rows(lib().rules().len(), lut.lambda());
     let data: Vec<[i8; 2]> = (0..rows * per_row)
         .map(|i| [((i % 251) as i32 - 125) as i8, (((i / 251) % 239) as i32 - 119) as i8])
         .collect();
     let unique = OffsetLut::from_fixed(lib(), KeyDesign::Shape, data, tiny_meta()).unwrap();
     let whole = encode(lib(), &unique);
-    let (body, _) = body_offsets(&whole, &unique);
-    assert_eq!(u32::from_le_bytes(whole[body..body + 4].try_into().unwrap()) as usize, rows);
+    assert!(sections(&whole, &unique).iter().all(|s| s.distinct == rows));
+    assert_eq!(whole.len(), body_start(&whole) + (4 + 2 * rows) * columns + 2 * rows * per_row + 4);
     assert_eq!(decode(lib(), &whole).unwrap(), unique);
 }
 
 #[test]
-fn a_damaged_row_index_is_refused_even_with_a_valid_checksum() {
+fn a_damaged_segment_index_is_refused_even_with_a_valid_checksum() {
     let lut = repeating_table();
     let bytes = encode(lib(), &lut);
-    let (body, rows_start) = body_offsets(&bytes, &lut);
-    let index_at = |row: usize| body + 4 + 4 * row;
+    // Column 3's section (columns count from 1).
+    let s = sections(&bytes, &lut)[2];
+    let segments_at = s.index_at(lut.rows());
     let refuse = |bytes: &[u8], what: &str| {
         let err = decode(lib(), bytes).unwrap_err();
         assert!(matches!(err, LutFileError::Field { .. } | LutFileError::Length { .. }), "{what}: {err}");
         assert!(err.to_string().contains("invalid") || err.to_string().contains("bytes"), "{what}: {err}");
     };
-    // An index past the distinct rows.
-    let mut past = bytes.clone();
-    past[index_at(7)..index_at(7) + 4].copy_from_slice(&9u32.to_le_bytes());
-    reseal(&mut past);
-    refuse(&past, "index out of range");
-    // Distinct rows not numbered in order of first use (row 1 reads content 2 before 1).
-    let mut order = bytes.clone();
-    order[index_at(1)..index_at(1) + 4].copy_from_slice(&2u32.to_le_bytes());
-    reseal(&mut order);
-    refuse(&order, "out of order");
-    // Two distinct rows alike: content 1 overwritten by content 0.
-    let per_row_bytes = 2 * table::entries_per_row(lut.lambda());
+    let set_index = |row: usize, value: u16| {
+        let mut damaged = bytes.clone();
+        damaged[s.index_at(row)..s.index_at(row) + 2].copy_from_slice(&value.to_le_bytes());
+        reseal(&mut damaged);
+        damaged
+    };
+    refuse(&set_index(7, 9), "index out of range");
+    // Distinct segments not numbered in order of first use (row 1 reads content 2 before 1).
+    refuse(&set_index(1, 2), "out of order");
+    // Two distinct segments alike: content 1 overwritten by content 0.
+    let segment = 2 * 3;
     let mut alike = bytes.clone();
-    alike.copy_within(rows_start..rows_start + per_row_bytes, rows_start + per_row_bytes);
+    alike.copy_within(segments_at..segments_at + segment, segments_at + segment);
     reseal(&mut alike);
-    refuse(&alike, "repeated distinct row");
-    // More distinct rows than rows, and none.
-    for count in [0u32, lut.rows() as u32 + 1] {
+    refuse(&alike, "repeated distinct segment");
+    // More distinct segments than rows, none, and one too many (the sections shift).
+    for count in [0u32, lut.rows() as u32 + 1, 6] {
         let mut bad = bytes.clone();
-        bad[body..body + 4].copy_from_slice(&count.to_le_bytes());
+        bad[s.at..s.at + 4].copy_from_slice(&count.to_le_bytes());
         reseal(&mut bad);
         refuse(&bad, "distinct count");
     }
     // Without resealing, the checksum catches the damage first.
     let mut unsealed = bytes.clone();
-    unsealed[index_at(7)] ^= 1;
+    unsealed[s.index_at(7)] ^= 1;
     assert!(matches!(decode(lib(), &unsealed), Err(LutFileError::Checksum { .. })));
-    // Control: the undamaged file decodes.
+    // Control: the undamaged file and a consistent rewrite of an index decode.
     assert!(decode(lib(), &bytes).is_ok());
+    assert!(decode(lib(), &set_index(7, (7 % 5) as u16)).is_ok());
 }
 
 /// Format version 1 (every row stored, no index) is still read, to the same table.
 #[test]
 fn version_1_files_are_still_read() {
     let lut = tiny_table();
-    let v2 = encode(lib(), lut);
-    let (body, _) = body_offsets(&v2, lut);
-    let mut v1 = v2[..body].to_vec();
+    let v3 = encode(lib(), lut);
+    let mut v1 = v3[..body_start(&v3)].to_vec();
     v1[8..12].copy_from_slice(&1u32.to_le_bytes());
     v1.extend(lut.fixed().iter().flat_map(|v| [v[0] as u8, v[1] as u8]));
     v1.extend_from_slice(&[0; 4]);
     reseal(&mut v1);
     assert_eq!(&decode(lib(), &v1).unwrap(), lut);
-    // Control: the same bytes claiming version 2 lack the row index.
-    let mut claims_v2 = v1.clone();
-    claims_v2[8..12].copy_from_slice(&2u32.to_le_bytes());
-    reseal(&mut claims_v2);
-    assert!(decode(lib(), &claims_v2).is_err());
+    // Control: the same bytes claiming version 3 lack the sections.
+    let mut claims_v3 = v1.clone();
+    claims_v3[8..12].copy_from_slice(&3u32.to_le_bytes());
+    reseal(&mut claims_v3);
+    assert!(decode(lib(), &claims_v3).is_err());
+}
+
+/// Format version 2 (each distinct whole row once, a u32 row index) is still read, to the
+/// same table, and its row index is checked.
+#[test]
+fn version_2_files_are_still_read() {
+    let lut = repeating_table();
+    let per_row = table::entries_per_row(lut.lambda());
+    let v3 = encode(lib(), &lut);
+    let mut v2 = v3[..body_start(&v3)].to_vec();
+    v2[8..12].copy_from_slice(&2u32.to_le_bytes());
+    // Rows r and r mod 5 are alike: 5 distinct rows, numbered in order of first use.
+    v2.extend_from_slice(&5u32.to_le_bytes());
+    let index_at = v2.len();
+    (0..lut.rows()).for_each(|r| v2.extend_from_slice(&((r % 5) as u32).to_le_bytes()));
+    v2.extend(lut.fixed()[..5 * per_row].iter().flat_map(|v| [v[0] as u8, v[1] as u8]));
+    v2.extend_from_slice(&[0; 4]);
+    reseal(&mut v2);
+    assert_eq!(decode(lib(), &v2).unwrap(), lut);
+    // Control: an index past the distinct rows is refused.
+    let mut past = v2.clone();
+    past[index_at + 4 * 7..index_at + 4 * 8].copy_from_slice(&9u32.to_le_bytes());
+    reseal(&mut past);
+    assert!(matches!(decode(lib(), &past), Err(LutFileError::Field { field: "row index", .. })));
 }

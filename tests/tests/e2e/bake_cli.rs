@@ -98,8 +98,17 @@ fn a_baked_table_is_read_by_sample_and_stipple_and_moves_the_samples() {
 fn the_same_bake_twice_gives_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b, c) = (dir.path().join("a.thl"), dir.path().join("b.thl"), dir.path().join("c.thl"));
-    let line = ok(&bake("step:0.4", &a, &[]), "bake a");
+    let o = bake("step:0.4", &a, &[]);
+    let line = ok(&o, "bake a");
     assert!(line.contains("a.thl") && line.contains("bytes") && line.contains("rows"), "summary: {line}");
+    // stderr is a pipe here, not a terminal: progress comes as lines, one per 5 % of the work.
+    let progress: Vec<String> =
+        stderr(&o).lines().filter(|l| l.contains("of the work")).map(String::from).collect();
+    assert_eq!(progress.len(), 20, "{progress:?}");
+    assert!(
+        progress.last().unwrap().contains("100% of the work") && progress[0].contains("ETA"),
+        "{progress:?}"
+    );
     ok(&bake("step:0.4", &b, &[]), "bake b");
     ok(&bake("step:0.4", &c, &["--seed", "2"]), "bake c");
     let bytes = std::fs::read(&a).unwrap();
