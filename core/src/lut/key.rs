@@ -36,6 +36,11 @@
 //! [`super::BakeParams::min_points`]: the shipped `blue` bakes columns 1–15 in windows of
 //! 320 000 points (r = 1: 0.0061 / 2.62, r = 9: 0.0083 / 2.68).
 //!
+//! The step table (`step:0.4`, pair-correlation matching) ships with the position key too:
+//! with the shape key its mean power below 0.9·ν0 was 0.103 at r = 1 and 0.055–0.068 at
+//! r = 9 … 27 whatever the iterations; position key, windows of 320 000 points, 120
+//! iterations: 0.038–0.047 at r = 1 … 36 (target ≤ 0.05).
+//!
 //! Long descents without [`super::peaks::PeakGuard`] crystallize some columns (r = 9:
 //! radial peak 20.5 at 200 iterations, r = 3: 24); with it (the default) r = 9 at 200
 //! iterations has P_low 0.0084 and radial peak 2.73 at f/√N = 1.08.

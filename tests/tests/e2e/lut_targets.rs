@@ -1,7 +1,7 @@
 //! The shipped offset tables against the issue-5 targets (METRICS.md protocol).
 //!
-//! One representative check runs in CI (the blue table's P_low and peak at rank ranges r = 1
-//! and 18, plus the camera density error); the whole set is `#[ignore]` (minutes in release):
+//! Representative checks run in CI (the blue table's P_low and peak at rank ranges r = 1 and
+//! 18, the step table's bands at r = 1 and 27, the camera density error); the whole set is `#[ignore]` (minutes in release):
 //! `cargo test --release -p trihex-tests --test e2e lut_targets -- --include-ignored --nocapture`.
 //!
 //! Protocol: uniform windows of N ≈ 4096 points sampled through the table exactly at one
@@ -151,18 +151,49 @@ fn blue_table_meets_the_blue_noise_targets_at_every_rank_range() {
     assert!(failures.is_empty(), "{failures:?}");
 }
 
-#[test]
-#[ignore = "minutes: every rank range of the step table"]
-fn step_table_meets_the_step_targets_at_every_rank_range() {
-    let table = shipped::load("step", default_library()).expect("the shipped step table");
-    let nu0: f64 = table
+fn step() -> &'static trihex::lut::OffsetLut {
+    shipped::load("step", default_library()).expect("the shipped step table")
+}
+
+/// The cutoff ν0 (f/√N) the step table records as its target `step:NU0`.
+fn step_nu0() -> f64 {
+    step()
         .meta()
         .target
         .strip_prefix("step:")
         .and_then(|v| v.parse().ok())
-        .expect("the step table records its target step:NU0");
-    let target = format!("step:{nu0}");
-    let optimizer = trihex::optimize::Target::parse(&target).expect("target");
+        .expect("the step table records its target step:NU0")
+}
+
+/// The step targets at `column`: mean power ≤ 0.05 below 0.9·ν0 and within 1 ± 0.2 above
+/// 1.3·ν0; the failure, if any.
+fn step_failure(sets: &[Vec<DVec2>], column: u32, nu0: f64) -> Option<String> {
+    let q = quality(column, sets, 3.0);
+    let (below, above) =
+        (spectrum::band_power(&q.radial, 0.0, 0.9 * nu0), spectrum::band_power(&q.radial, 1.3 * nu0, 3.0));
+    eprintln!("r = {column:2}: mean power below 0.9·ν0 {below:.4}, above 1.3·ν0 {above:.3}");
+    (!(below <= 0.05 && (above - 1.0).abs() <= 0.2))
+        .then(|| format!("r = {column}: below {below:.4}, above {above:.3}"))
+}
+
+/// The step table at r = 1 (the shape-key table it replaced had 0.103 there: a column of one
+/// child per parent is the hardest to fit) and r = 27.
+#[test]
+fn step_table_meets_the_step_targets_at_r1_and_r27_and_centroids_do_not() {
+    let nu0 = step_nu0();
+    let failures: Vec<String> =
+        [1, 27].into_iter().filter_map(|r| step_failure(&column_sets(&step(), r), r, nu0)).collect();
+    assert!(failures.is_empty(), "ν0 = {nu0}: {failures:?}");
+    // Control: tile centroids at r = 27 fail (P_low 0.18 there).
+    let centroids = CentroidOffsets::new(default_library());
+    assert!(step_failure(&column_sets(&centroids, 27), 27, nu0).is_some());
+}
+
+#[test]
+#[ignore = "minutes: every rank range of the step table"]
+fn step_table_meets_the_step_targets_at_every_rank_range() {
+    let nu0 = step_nu0();
+    let optimizer = trihex::optimize::Target::parse(&format!("step:{nu0}")).expect("target");
     let reference: Vec<Vec<DVec2>> = (0..REALIZATIONS as u64)
         .map(|seed| {
             let params = trihex::optimize::PcfParams { seed, ..Default::default() };
@@ -173,17 +204,9 @@ fn step_table_meets_the_step_targets_at_every_rank_range() {
     plot("step_optimizer", &reference, &[]);
     let mut failures = Vec::new();
     for column in [1, 9, 18, 27, 36] {
-        let sets = column_sets(&table, column);
+        let sets = column_sets(&step(), column);
         plot(&format!("step_r{column}"), &sets, &["step_optimizer"]);
-        let q = quality(column, &sets, 3.0);
-        let (below, above) = (
-            spectrum::band_power(&q.radial, 0.0, 0.9 * nu0),
-            spectrum::band_power(&q.radial, 1.3 * nu0, 3.0),
-        );
-        eprintln!("r = {column:2}: mean power below 0.9·ν0 {below:.4}, above 1.3·ν0 {above:.3}");
-        if !(below <= 0.05 && (above - 1.0).abs() <= 0.2) {
-            failures.push(format!("r = {column}: below {below:.4}, above {above:.3}"));
-        }
+        failures.extend(step_failure(&sets, column, nu0));
     }
     assert!(failures.is_empty(), "ν0 = {nu0}: {failures:?}");
 }
