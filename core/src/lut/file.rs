@@ -309,7 +309,8 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
                 bytes[rows_at..rows_at + 2 * distinct * per_row].chunks_exact(2 * per_row).collect();
             let index: Vec<usize> = (0..rows).map(|r| u32_at(index + 4 * r) as usize).collect();
             check_index(&index, &stored, ["row index", "distinct rows (unused)", "distinct row (repeated)"])?;
-            index.iter().flat_map(|&i| pairs(stored[i])).collect()
+            let stored: Vec<Vec<[i8; 2]>> = stored.iter().map(|row| pairs(row)).collect();
+            index.iter().flat_map(|&i| stored[i].iter().copied()).collect()
         }
         Layout::Columns(sections) => {
             let mut data = vec![[0i8; 2]; rows * per_row];
@@ -331,9 +332,11 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
                     &stored,
                     ["segment index", "distinct segments (unused)", "distinct segment (repeated)"],
                 )?;
+                // Each distinct segment decoded once, then copied to every row that has it.
+                let stored: Vec<Vec<[i8; 2]>> = stored.iter().map(|segment| pairs(segment)).collect();
                 let first = entry(column, 0);
                 for (row, &i) in data.chunks_exact_mut(per_row).zip(&index) {
-                    row[first..first + column].copy_from_slice(&pairs(stored[i]));
+                    row[first..first + column].copy_from_slice(&stored[i]);
                 }
             }
             data
