@@ -179,14 +179,24 @@ fn the_level_limit_caps_the_dots_levels() {
     h.get_by_label("Level limit").click();
     h.step();
     assert_eq!(h.state().settings.max_level, Some(super::settings::DEFAULT_LEVEL_LIMIT));
-    // One level less than the dots now reach: the darkest areas saturate.
-    let limit = u32::from(deepest) - 1;
-    h.state_mut().settings.max_level = Some(limit);
-    let g0 = h.state().points_generation();
-    wait_until(&mut h, "the capped stipples", |a| a.points_generation() > g0 && !a.is_busy());
-    let (_, capped) = h.state().shown_levels().unwrap();
-    assert!(u32::from(capped) <= limit, "dots at level {capped} below the limit {limit}");
-    assert!(h.state().point_count() < n0, "saturation gives fewer dots");
+    // Lower limits, one level at a time: no dot goes below the limit, and once the limit is
+    // above the level the darkest areas need, they saturate (fewer dots). One level less than
+    // the dots reach need not saturate: the descent is conservative (a tile descends when its
+    // density bound reaches λ samples, though its children's mean may fall short), and such
+    // a tile, capped, emits the same count one level up.
+    let mut saturated = None;
+    for limit in (1..u32::from(deepest)).rev() {
+        h.state_mut().settings.max_level = Some(limit);
+        let g0 = h.state().points_generation();
+        wait_until(&mut h, "the capped stipples", |a| a.points_generation() > g0 && !a.is_busy());
+        let (_, capped) = h.state().shown_levels().unwrap();
+        assert!(u32::from(capped) <= limit, "dots at level {capped} below the limit {limit}");
+        if h.state().point_count() < n0 {
+            saturated = Some(limit);
+            break;
+        }
+    }
+    assert!(saturated.is_some(), "no level limit below {deepest} gave fewer dots than {n0}");
     h.get_by_label("Level limit").click();
     h.step();
     assert_eq!(h.state().settings.max_level, None, "unchecked: no limit");

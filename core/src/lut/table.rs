@@ -283,7 +283,26 @@ impl OffsetTable for OffsetLut {
         let row = self.design.row(parent, self.lambda);
         // The columns the first ⌈column⌉ ranks read, found once.
         let pair = self.column_pair(row, self.lower_column(column));
-        for (rank, o) in out.iter_mut().enumerate() {
+        let mut done = 0;
+        if let (
+            Entries::Stored { fixed: a, quantum: qa, anchor: None },
+            Entries::Stored { fixed: b, quantum: qb, anchor: None },
+        ) = (&pair.0.entries, &pair.1.entries)
+        {
+            // Both columns stored, between 2 and λ − 1 (the common case): the ranks below
+            // ⌊column⌋ interpolate, as `between_columns` does (the same operations, so the
+            // same bits), without its per-rank dispatch.
+            let frac = column - pair.0.column as f64;
+            if frac > 0.0 {
+                done = out.len().min(a.len());
+                for ((o, va), vb) in out[..done].iter_mut().zip(*a).zip(*b) {
+                    let lo = DVec2::new(f64::from(va[0]), f64::from(va[1])) * *qa;
+                    let hi = DVec2::new(f64::from(vb[0]), f64::from(vb[1])) * *qb;
+                    *o = lo + (hi - lo) * frac;
+                }
+            }
+        }
+        for (rank, o) in out.iter_mut().enumerate().skip(done) {
             *o = self.between(row, &pair, column, rank);
         }
     }

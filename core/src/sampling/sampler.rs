@@ -9,8 +9,9 @@
 //! evaluated at the centroids c_j of its λ children, giving ρ_j = s·f(c_j)·a_k (the expected
 //! count in T if f were f(c_j) throughout) and ρ_T = mean_j ρ_j.
 //!
-//! - **Descend** when s·a_k·max f ≥ λ, the maximum an upper bound over T's bounds disc
-//!   from the density's max-mip (conservative: a tile whose children all fall short of λ
+//! - **Descend** when s·a_k·max f ≥ λ, the maximum an upper bound over the disc holding the
+//!   centroids of all T's descendants (with a table, that disc's box mapped onto the domain,
+//!   see the edge below), from the density's max-mip (conservative: a tile whose children all fall short of λ
 //!   may still descend, and its children then emit with ρ < 1 dithered by their rank, which
 //!   gives nearly the same points); and level k + 2 is supported. T's children are visited
 //!   in rank order.
@@ -43,9 +44,15 @@
 //!   samples than the interior without this, at 10⁵ points of the unit square through
 //!   `blue`), nor is the count short (which at 10⁴ points took a second walk). Without a
 //!   table (no offsets) f outside the domain is 0, as everywhere.
-//! - **Skip** a child tile whose bounds disc (all its descendants, plus the table's largest
-//!   offset) misses the region, or whose density bound s·max f·a over that disc's box is ≤ its
-//!   u (no child of it can pass its threshold then, and it cannot descend).
+//! - **Skip** a child tile whose bounds disc (all its descendants' centroids, plus the table's
+//!   largest offset) misses the region, or whose density bound s·max f·a is ≤ its u (no child
+//!   of it can pass its threshold then, and it cannot descend). Thresholds read f at
+//!   centroids, before any offset moves a sample, so that bound is over the centroid disc
+//!   alone: the offset margin (up to about one column-1 spacing, as wide as the tile) is for
+//!   the region test only. With the margin in the density bound too, tiles descended where no
+//!   child reached λ: at 10⁶ points of `chelsea.png` (one thread, `valgrind --tool=callgrind`
+//!   instruction counts of the sampler) 1 054 M instructions without a table and 1 591 M with
+//!   `blue` before, 781 M and 894 M after, the same density error.
 //!
 //! # Determinism and threads
 //!
@@ -283,8 +290,30 @@ impl<D: Density + ?Sized, O: ?Sized> Ctx<'_, D, O> {
     /// [`Ctx::extend_edges`], at the domain's point nearest `c`.
     #[inline(always)]
     fn child_density(&self, c: DVec2) -> f64 {
-        let at = if self.extend_edges { self.domain.clamp(c) } else { c };
+        let at = if self.extend_edges { self.onto_domain(c) } else { c };
         self.normalize(self.density.value(at))
+    }
+}
+
+impl<D: ?Sized, O: ?Sized> Ctx<'_, D, O> {
+    /// [`Domain::clamp`] of `c`, from the precomputed [`Ctx::far_corner`] (no `next_down`
+    /// per call; `c` is finite).
+    #[inline(always)]
+    fn onto_domain(&self, c: DVec2) -> DVec2 {
+        c.max(DVec2::ZERO).min(self.far_corner)
+    }
+
+    /// The box whose density maximum bounds the thresholds of every child centroid in the
+    /// disc (`centre`, `radius`): its bounding box, and with [`Ctx::extend_edges`] that box's
+    /// [`Ctx::onto_domain`] image (the points such a centroid reads f at).
+    #[inline]
+    fn threshold_box(&self, centre: DVec2, radius: f64) -> DensityRect {
+        let r = DensityRect::around(centre, radius);
+        if self.extend_edges {
+            DensityRect { min: self.onto_domain(r.min), max: self.onto_domain(r.max) }
+        } else {
+            r
+        }
     }
 }
 
@@ -343,6 +372,9 @@ struct Ctx<'r, D: ?Sized, O: ?Sized> {
     /// (with a table: see the [module docs](self)).
     domain: Domain,
     extend_edges: bool,
+    /// The domain's far corner (width, height), each coordinate one step below its edge: the
+    /// largest point [`Domain::clamp`] gives.
+    far_corner: DVec2,
     /// The deepest level of a sample: the request's limit within the tiling's.
     deepest: u32,
 }
@@ -515,6 +547,10 @@ impl<'a> Sampler<'a> {
             max_offset: offsets.max_offset(),
             domain: density.domain(),
             extend_edges: offsets.max_offset() > 0.0,
+            far_corner: {
+                let d = density.domain();
+                DVec2::new(d.width.next_down(), d.height.next_down())
+            },
             deepest: request.max_level.map_or(self.max_level, |l| l.min(self.max_level)),
         };
         let root = Root::from_seed(self.library, request.seed).tile();
@@ -694,12 +730,15 @@ impl<'a> Sampler<'a> {
         O: OffsetTable + ?Sized,
     {
         let lv = &self.levels[tile.level as usize];
-        let (centre, radius) = self.bounds_disc(ctx, &tile, self.reference_unit(&tile));
-        if !ctx.region.meets_disc(centre, radius) {
+        let (centre, reach) = self.centroid_disc(&tile, self.reference_unit(&tile));
+        if !ctx.region.meets_disc(centre, reach + self.offset_margin(ctx, &tile)) {
             stats.culled_region += 1;
             return None;
         }
-        let bound = ctx.normalize(ctx.density.max_over(&DensityRect::around(centre, radius)));
+        // Thresholds read f at centroids (offsets move samples after the decision), so the
+        // bound is over the centroid disc alone: a box enlarged by the table's largest offset
+        // (about one column-1 spacing) made tiles descend where no child reached λ.
+        let bound = ctx.normalize(ctx.density.max_over(&ctx.threshold_box(centre, reach)));
         let u = dither(rank, self.lambda);
         if bound * ctx.scale * lv.area <= u {
             stats.culled_density += 1;
@@ -708,21 +747,34 @@ impl<'a> Sampler<'a> {
         Some(Entry { tile, rank, parent_shape, bound })
     }
 
-    /// The disc around `tile` (reference hex at `reference`, unit-square units) holding every
-    /// sample of it and of its descendants: its bounds radius plus the table's largest offset
-    /// at the level below. Centre and radius in unit-square units.
+    /// The disc around `tile` (reference hex at `reference`, unit-square units) holding the
+    /// centroids of all its descendants (its bounds radius): centre and radius, unit-square
+    /// units.
     #[inline]
-    fn bounds_disc<D, O>(&self, ctx: &Ctx<'_, D, O>, tile: &Tile, reference: DVec2) -> (DVec2, f64)
-    where
-        D: ?Sized,
-        O: ?Sized,
-    {
-        let k = tile.level as usize;
-        let lv = &self.levels[k];
+    fn centroid_disc(&self, tile: &Tile, reference: DVec2) -> (DVec2, f64) {
+        let lv = &self.levels[tile.level as usize];
         let s = tile.shape.index();
-        let centre = reference + complex_mul(self.centroid[s], lv.to_unit);
-        let fine = self.levels.get(k + 1).map_or(0.0, |l| l.unit);
-        (centre, self.radius[s] * lv.unit + ctx.max_offset * fine)
+        (reference + complex_mul(self.centroid[s], lv.to_unit), self.radius[s] * lv.unit)
+    }
+
+    /// How far a sample of `tile`'s subtree may lie outside its [`Sampler::centroid_disc`]:
+    /// the table's largest offset at the level below, unit-square units.
+    #[inline]
+    fn offset_margin<D: ?Sized, O: ?Sized>(&self, ctx: &Ctx<'_, D, O>, tile: &Tile) -> f64 {
+        self.levels.get(tile.level as usize + 1).map_or(0.0, |l| l.unit) * ctx.max_offset
+    }
+
+    /// The disc holding every sample of `tile` and of its descendants: the
+    /// [`Sampler::centroid_disc`] widened by the [`Sampler::offset_margin`].
+    #[inline]
+    fn bounds_disc<D: ?Sized, O: ?Sized>(
+        &self,
+        ctx: &Ctx<'_, D, O>,
+        tile: &Tile,
+        reference: DVec2,
+    ) -> (DVec2, f64) {
+        let (centre, reach) = self.centroid_disc(tile, reference);
+        (centre, reach + self.offset_margin(ctx, tile))
     }
 
     /// Emits the children of `e` that pass the threshold (`values`, `offsets`, `picks`: scratch
