@@ -295,10 +295,8 @@ impl OffsetTable for OffsetLut {
             let frac = column - pair.0.column as f64;
             if frac > 0.0 {
                 done = out.len().min(a.len());
-                for ((o, va), vb) in out[..done].iter_mut().zip(*a).zip(*b) {
-                    let lo = DVec2::new(f64::from(va[0]), f64::from(va[1])) * *qa;
-                    let hi = DVec2::new(f64::from(vb[0]), f64::from(vb[1])) * *qb;
-                    *o = lo + (hi - lo) * frac;
+                for ((o, &va), &vb) in out[..done].iter_mut().zip(*a).zip(*b) {
+                    *o = lerp_fixed(va, *qa, vb, *qb, frac);
                 }
             }
         }
@@ -312,9 +310,20 @@ impl OffsetTable for OffsetLut {
     #[inline]
     fn offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], out: &mut [DVec2]) {
         let row = self.design.row(parent, self.lambda);
+        let per_row = entries_per_row(self.lambda);
+        let stored = &self.data[row * per_row..(row + 1) * per_row];
         let mut pair: Option<(Run<'_>, Run<'_>)> = None;
         for (&(rank, column), o) in children.iter().zip(out) {
             let lo = self.lower_column(column);
+            let frac = column - lo as f64;
+            let j = rank as usize;
+            if (2..self.lambda - 1).contains(&lo) && j < lo && frac > 0.0 {
+                // Both columns stored, no anchor: `between_columns`' interpolation read
+                // straight from the row (children's columns differ, so a pair is rarely reused).
+                let (a, b) = (stored[entry(lo, j)], stored[entry(lo + 1, j)]);
+                *o = lerp_fixed(a, self.quantum[lo], b, self.quantum[lo + 1], frac);
+                continue;
+            }
             let runs = match pair {
                 Some(ref p) if p.0.column == lo => p,
                 _ => pair.insert(self.column_pair(row, lo)),
@@ -338,6 +347,15 @@ impl OffsetTable for OffsetLut {
 pub fn column1_starts(library: &RuleLibrary, design: KeyDesign) -> Vec<DVec2> {
     let centroid = CentroidOffsets::new(library);
     design.parents(library).into_iter().map(|p| centroid.offset(p, 1, 0)).collect()
+}
+
+/// `between_columns`' interpolation `lo + (hi − lo)·frac` of two fixed-point entries (no
+/// anchor) in units `qa` and `qb`: [`Run::offset`] of each, then the same operations.
+#[inline(always)]
+fn lerp_fixed(a: [i8; 2], qa: f64, b: [i8; 2], qb: f64, frac: f64) -> DVec2 {
+    let lo = DVec2::new(f64::from(a[0]), f64::from(a[1])) * qa;
+    let hi = DVec2::new(f64::from(b[0]), f64::from(b[1])) * qb;
+    lo + (hi - lo) * frac
 }
 
 /// Steps to fixed point, or None if not finite or beyond ±[`MAX_STEPS`].
