@@ -252,6 +252,35 @@ impl OffsetLut {
         )
     }
 
+    /// The stored entries of `row` (columns 1 … λ − 1).
+    #[inline(always)]
+    fn stored_row(&self, row: usize) -> &[[i8; 2]] {
+        let per_row = entries_per_row(self.lambda);
+        &self.data[row * per_row..(row + 1) * per_row]
+    }
+
+    /// Whether ranks below `lo` at the fractional column `lo + frac` interpolate between two
+    /// stored columns without an anchor (2 ≤ `lo` < λ − 1, `frac` > 0): the common case,
+    /// which [`OffsetLut::lerp_stored`] answers without [`between_columns`]' dispatch.
+    #[inline(always)]
+    fn lerps_stored(&self, lo: usize, frac: f64) -> bool {
+        (2..self.lambda - 1).contains(&lo) && frac > 0.0
+    }
+
+    /// [`between_columns`]' interpolation `a + (b − a)·frac` for `rank` < `lo` of the row
+    /// `stored`, with a and b its entries in columns `lo` and `lo` + 1 as [`Run::offset`]
+    /// converts them (the same operations, so the same bits), when
+    /// [`OffsetLut::lerps_stored`] holds.
+    #[inline(always)]
+    fn lerp_stored(&self, stored: &[[i8; 2]], lo: usize, rank: usize, frac: f64) -> DVec2 {
+        let at = |column: usize| {
+            let v = stored[entry(column, rank)];
+            DVec2::new(f64::from(v[0]), f64::from(v[1])) * self.quantum[column]
+        };
+        let (a, b) = (at(lo), at(lo + 1));
+        a + (b - a) * frac
+    }
+
     /// Column `column` (1 … λ) of `row`.
     #[inline(always)]
     fn run(&self, row: usize, column: usize) -> Run<'_> {
@@ -283,22 +312,12 @@ impl OffsetTable for OffsetLut {
         let row = self.design.row(parent, self.lambda);
         // The columns the first ⌈column⌉ ranks read, found once.
         let pair = self.column_pair(row, self.lower_column(column));
-        let mut done = 0;
-        if let (
-            Entries::Stored { fixed: a, quantum: qa, anchor: None },
-            Entries::Stored { fixed: b, quantum: qb, anchor: None },
-        ) = (&pair.0.entries, &pair.1.entries)
-        {
-            // Both columns stored, between 2 and λ − 1 (the common case): the ranks below
-            // ⌊column⌋ interpolate, as `between_columns` does (the same operations, so the
-            // same bits), without its per-rank dispatch.
-            let frac = column - pair.0.column as f64;
-            if frac > 0.0 {
-                done = out.len().min(a.len());
-                for ((o, &va), &vb) in out[..done].iter_mut().zip(*a).zip(*b) {
-                    *o = lerp_fixed(va, *qa, vb, *qb, frac);
-                }
-            }
+        let lo = pair.0.column;
+        let frac = column - lo as f64;
+        let done = if self.lerps_stored(lo, frac) { out.len().min(lo) } else { 0 };
+        let stored = self.stored_row(row);
+        for (rank, o) in out[..done].iter_mut().enumerate() {
+            *o = self.lerp_stored(stored, lo, rank, frac);
         }
         for (rank, o) in out.iter_mut().enumerate().skip(done) {
             *o = self.between(row, &pair, column, rank);
@@ -310,18 +329,16 @@ impl OffsetTable for OffsetLut {
     #[inline]
     fn offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], out: &mut [DVec2]) {
         let row = self.design.row(parent, self.lambda);
-        let per_row = entries_per_row(self.lambda);
-        let stored = &self.data[row * per_row..(row + 1) * per_row];
+        let stored = self.stored_row(row);
         let mut pair: Option<(Run<'_>, Run<'_>)> = None;
         for (&(rank, column), o) in children.iter().zip(out) {
             let lo = self.lower_column(column);
             let frac = column - lo as f64;
             let j = rank as usize;
-            if (2..self.lambda - 1).contains(&lo) && j < lo && frac > 0.0 {
-                // Both columns stored, no anchor: `between_columns`' interpolation read
-                // straight from the row (children's columns differ, so a pair is rarely reused).
-                let (a, b) = (stored[entry(lo, j)], stored[entry(lo + 1, j)]);
-                *o = lerp_fixed(a, self.quantum[lo], b, self.quantum[lo + 1], frac);
+            if j < lo && self.lerps_stored(lo, frac) {
+                // Read straight from the row: children's columns differ, so a pair is rarely
+                // reused.
+                *o = self.lerp_stored(stored, lo, j, frac);
                 continue;
             }
             let runs = match pair {
@@ -347,15 +364,6 @@ impl OffsetTable for OffsetLut {
 pub fn column1_starts(library: &RuleLibrary, design: KeyDesign) -> Vec<DVec2> {
     let centroid = CentroidOffsets::new(library);
     design.parents(library).into_iter().map(|p| centroid.offset(p, 1, 0)).collect()
-}
-
-/// `between_columns`' interpolation `lo + (hi − lo)·frac` of two fixed-point entries (no
-/// anchor) in units `qa` and `qb`: [`Run::offset`] of each, then the same operations.
-#[inline(always)]
-fn lerp_fixed(a: [i8; 2], qa: f64, b: [i8; 2], qb: f64, frac: f64) -> DVec2 {
-    let lo = DVec2::new(f64::from(a[0]), f64::from(a[1])) * qa;
-    let hi = DVec2::new(f64::from(b[0]), f64::from(b[1])) * qb;
-    lo + (hi - lo) * frac
 }
 
 /// Steps to fixed point, or None if not finite or beyond ±[`MAX_STEPS`].

@@ -11,9 +11,9 @@
 //!
 //! - **Descend** when s·a_k·max f ≥ λ, the maximum an upper bound over the disc holding the
 //!   centroids of all T's descendants (with a table, that disc's box mapped onto the domain,
-//!   see the edge below), from the density's max-mip (conservative: a tile whose children all fall short of λ
-//!   may still descend, and its children then emit with ρ < 1 dithered by their rank, which
-//!   gives nearly the same points); and level k + 2 is supported. T's children are visited
+//!   see the edge below), from the density's max-mip (conservative: a tile whose children
+//!   all fall short of λ may still descend, and its children then emit with ρ < 1 dithered
+//!   by their rank, which gives nearly the same points); and level k + 2 is supported. T's children are visited
 //!   in rank order.
 //! - Otherwise **emit** children of T, with u = (rank(T) + ½)/λ dithering the fractional part
 //!   across siblings ([`Threshold`]; the authors use rank(T)/λ, whose u = 0 makes a tile just
