@@ -131,8 +131,13 @@ impl MipPyramid {
             level += 1;
         }
         let (w, _, maxima, minima, _) = self.texels(level);
-        let (values, init, fold): (_, _, fn(f32, f32) -> f32) =
-            if max { (maxima, 0.0, f32::max) } else { (minima, f32::INFINITY, f32::min) };
+        // Plain comparisons, not f32::max/min (whose NaN handling costs instructions in this
+        // innermost loop): texels are never NaN (the grid is checked when it is built).
+        let (values, init, fold): (_, _, fn(f32, f32) -> f32) = if max {
+            (maxima, 0.0, |m, v| if v > m { v } else { m })
+        } else {
+            (minima, f32::INFINITY, |m, v| if v < m { v } else { m })
+        };
         let mut m = init;
         for j in (r0 >> level)..=((r1 - 1) >> level) {
             for i in (c0 >> level)..=((c1 - 1) >> level) {
@@ -149,10 +154,11 @@ impl MipPyramid {
         if !(r.x0 <= r.x1 && r.y0 <= r.y1) || r.x1 < 0.0 || r.y1 < 0.0 || r.x0 >= w || r.y0 >= h {
             return None;
         }
-        let c0 = r.x0.max(0.0).floor() as usize;
-        let r0 = r.y0.max(0.0).floor() as usize;
-        let c1 = (r.x1.min(w).ceil() as usize).max(c0 + 1).min(self.width);
-        let r1 = (r.y1.min(h).ceil() as usize).max(r0 + 1).min(self.height);
+        // Here x0 < w, x1 ≥ 0 and neither is NaN, so the clamped values are in [0, w].
+        let c0 = floor_in_grid(r.x0.max(0.0));
+        let r0 = floor_in_grid(r.y0.max(0.0));
+        let c1 = ceil_in_grid(r.x1.min(w)).max(c0 + 1).min(self.width);
+        let r1 = ceil_in_grid(r.y1.min(h)).max(r0 + 1).min(self.height);
         Some((c0, c1, r0, r1))
     }
 
@@ -212,6 +218,21 @@ impl MipPyramid {
     }
 }
 
+/// ⌊x⌋ of a pixel coordinate x ∈ [0, 2⁵³): a truncation, which is the floor for x ≥ 0 (and
+/// no call to libm's `floor`, which x86-64 without SSE4.1 makes for `f64::floor`).
+#[inline(always)]
+fn floor_in_grid(x: f64) -> usize {
+    x as usize
+}
+
+/// ⌈x⌉ of a pixel coordinate x ∈ [0, 2⁵³), without libm's `ceil`: the truncation, plus one
+/// if it lies below x (exact: both are integers below 2⁵³ or x itself).
+#[inline(always)]
+fn ceil_in_grid(x: f64) -> usize {
+    let t = x as usize;
+    t + usize::from((t as f64) < x)
+}
+
 #[cfg(test)]
 mod tests {
     use rand::{Rng, SeedableRng};
@@ -221,6 +242,25 @@ mod tests {
     fn random_grid(w: usize, h: usize, seed: u64) -> Vec<f32> {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
         (0..w * h).map(|_| if rng.random_bool(0.3) { 0.0 } else { rng.random::<f32>() }).collect()
+    }
+
+    /// The span's floor and ceil without libm equal `f64::floor` / `f64::ceil` on pixel
+    /// coordinates: random values, integers and their neighbours, 0 and the smallest positive.
+    #[test]
+    fn grid_floor_and_ceil_equal_the_libm_ones() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        let mut xs: Vec<f64> = (0..100_000).map(|_| rng.random::<f64>() * 70_000.0).collect();
+        for i in [0u32, 1, 2, 3, 255, 256, 4095, 65_535, 1 << 20] {
+            let v = f64::from(i);
+            xs.extend([v, v.next_up(), v.next_down().max(0.0), v + 0.5]);
+        }
+        xs.extend([0.0, f64::from_bits(1), 0.999_999_999_999_999_9]);
+        for &x in &xs {
+            assert_eq!(floor_in_grid(x), x.floor() as usize, "floor of {x}");
+            assert_eq!(ceil_in_grid(x), x.ceil() as usize, "ceil of {x}");
+        }
+        // Control: the truncation alone is not the ceil.
+        assert!(xs.iter().any(|&x| x as usize != x.ceil() as usize));
     }
 
     /// Max and mean against brute force on random grids (odd sizes) and rectangles.
