@@ -87,4 +87,10 @@ pub trait Density: Send + Sync {
     }
     /// ∫ρ over the domain (domain units²).
     fn integral(&self) -> f64;
+    /// `Some(v)` if ρ(p) is exactly `v` at every point p of the domain (as [`Density::value`]
+    /// returns it): then the sampler reads no value per child. The default, `None`, is always
+    /// valid.
+    fn uniform_value(&self) -> Option<f64> {
+        None
+    }
 }

@@ -264,6 +264,12 @@ impl Density for ImageDensity {
     fn integral(&self) -> f64 {
         self.mip.global_sum() / (self.scale * self.scale)
     }
+
+    /// Every pixel the same (a blank page, a flat image): the pyramid's extremes agree.
+    fn uniform_value(&self) -> Option<f64> {
+        let (lo, hi) = (self.mip.global_min(), self.mip.global_max());
+        (lo == hi).then_some(f64::from(hi))
+    }
 }
 
 /// Index of pixel (col, up) in the blocked layout.
@@ -292,6 +298,17 @@ mod tests {
         assert!((d.integral() - 4.5 / 16.0).abs() < 1e-9);
         let outside = Rect::new(DVec2::new(2.0, 2.0), DVec2::new(3.0, 3.0));
         assert_eq!(d.max_over(&outside), 0.0);
+    }
+
+    /// A flat image is uniform (its value everywhere); one pixel off makes it not.
+    #[test]
+    fn a_flat_image_reports_its_uniform_value() {
+        let flat = ImageDensity::from_values(5, 3, vec![0.25; 15]).unwrap();
+        assert_eq!(flat.uniform_value(), Some(0.25));
+        assert_eq!(flat.value(DVec2::new(0.7, 0.3)), 0.25);
+        let mut values = vec![0.25; 15];
+        values[7] = 0.5;
+        assert_eq!(ImageDensity::from_values(5, 3, values).unwrap().uniform_value(), None);
     }
 
     #[test]

@@ -100,6 +100,11 @@ impl MipPyramid {
         self.levels.last().map_or_else(|| self.base.first().copied().unwrap_or(0.0), |l| l.max[0])
     }
 
+    /// Smallest value of the whole grid.
+    pub fn global_min(&self) -> f32 {
+        self.levels.last().map_or_else(|| self.base.first().copied().unwrap_or(0.0), |l| l.min[0])
+    }
+
     /// Sum of the whole grid (f32 pyramid: relative error ≲ 10⁻⁶).
     pub fn global_sum(&self) -> f64 {
         self.levels

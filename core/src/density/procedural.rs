@@ -138,6 +138,13 @@ impl Density for Procedural {
         Domain::UNIT
     }
 
+    fn uniform_value(&self) -> Option<f64> {
+        match *self {
+            Procedural::Constant(v) => Some(v),
+            _ => None,
+        }
+    }
+
     fn value(&self, p: DVec2) -> f64 {
         if !Domain::UNIT.contains(p) {
             return 0.0;

@@ -372,6 +372,9 @@ struct Ctx<'r, D: ?Sized, O: ?Sized> {
     /// (with a table: see the [module docs](self)).
     domain: Domain,
     extend_edges: bool,
+    /// The normalized f every child reads when the density is uniform and children outside
+    /// the domain read its edge ([`Ctx::extend_edges`]): no density read per child.
+    uniform_child: Option<f64>,
     /// The domain's far corner (width, height), each coordinate one step below its edge: the
     /// largest point [`Domain::clamp`] gives.
     far_corner: DVec2,
@@ -547,6 +550,10 @@ impl<'a> Sampler<'a> {
             max_offset: offsets.max_offset(),
             domain: density.domain(),
             extend_edges: offsets.max_offset() > 0.0,
+            uniform_child: density
+                .uniform_value()
+                .filter(|_| offsets.max_offset() > 0.0)
+                .map(|v| v * norm[0] * norm[1]),
             far_corner: {
                 let d = density.domain();
                 DVec2::new(d.width.next_down(), d.height.next_down())
@@ -798,6 +805,11 @@ impl<'a> Sampler<'a> {
         let s = e.tile.shape.index() * self.lambda;
         let key = ParentKey { shape: e.tile.shape, rank: e.rank, parent_shape: e.parent_shape };
         let centroid = |j: usize| base + complex_mul(self.child_centroid[s + j], to_unit);
+        // The normalized f child j's threshold reads (the same for all of a uniform density).
+        let child_f = |j: usize| match ctx.uniform_child {
+            Some(f) => f,
+            None => ctx.child_density(centroid(j)),
+        };
         // Whether the density is positive all over the tile's bounds disc (then a moved sample
         // needs no second density read to be kept): asked once, at the first moved sample.
         let mut positive: Option<bool> = None;
@@ -846,7 +858,7 @@ impl<'a> Sampler<'a> {
             Threshold::ParentMean => {
                 let mut sum = 0.0;
                 for (j, v) in values.iter_mut().enumerate() {
-                    *v = ctx.child_density(centroid(j));
+                    *v = child_f(j);
                     sum += *v;
                 }
                 let rho = sum / lambda * per_unit;
@@ -879,7 +891,7 @@ impl<'a> Sampler<'a> {
                     if kept + u >= rho {
                         break;
                     }
-                    let f = ctx.child_density(centroid(j));
+                    let f = child_f(j);
                     if f > 0.0 {
                         emit_one(j, offset(offsets, range, j), f);
                         kept += 1.0;
@@ -895,7 +907,7 @@ impl<'a> Sampler<'a> {
                     if j as f64 + u >= reach {
                         break;
                     }
-                    let f = ctx.child_density(centroid(j));
+                    let f = child_f(j);
                     let rho = f * per_unit;
                     if (j as f64) + u < rho {
                         picks[n] = (j as u32, rho.clamp(1.0, lambda));

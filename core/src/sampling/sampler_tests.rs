@@ -444,6 +444,65 @@ fn a_level_limit_caps_the_levels_and_saturates_the_density() {
     assert!(matches!(s.sample(&cam, &offsets, &zero), Err(SampleError::ZeroMaxLevel)));
 }
 
+/// A constant density that answers [`Density::uniform_value`] `uniform` (None: the trait's
+/// default, so the sampler reads every child's f).
+struct Uniform {
+    inner: Procedural,
+    uniform: Option<f64>,
+}
+
+impl Density for Uniform {
+    fn domain(&self) -> crate::points::Domain {
+        self.inner.domain()
+    }
+    fn value(&self, p: DVec2) -> f64 {
+        self.inner.value(p)
+    }
+    fn max_over(&self, r: &crate::density::Rect) -> f64 {
+        self.inner.max_over(r)
+    }
+    fn mean_over(&self, r: &crate::density::Rect) -> f64 {
+        self.inner.mean_over(r)
+    }
+    fn min_over(&self, r: &crate::density::Rect) -> f64 {
+        self.inner.min_over(r)
+    }
+    fn integral(&self) -> f64 {
+        self.inner.integral()
+    }
+    fn uniform_value(&self) -> Option<f64> {
+        self.uniform
+    }
+}
+
+/// A uniform density only saves work: the samples are the same, bit for bit, whether every
+/// child's f is read or taken from the density's uniform value (as `Procedural::Constant`
+/// gives it), for every threshold, without and with a table, at counts where emitting tiles
+/// keep few of their children. Control: a wrong uniform value changes the samples, so the
+/// uniform value is what the thresholds read.
+#[test]
+fn a_uniform_density_skips_child_reads_without_changing_the_samples() {
+    let lib = default_library();
+    let s = Sampler::new(lib).unwrap();
+    let blue = crate::lut::shipped::load("blue", lib).unwrap();
+    let none = CentroidOffsets::new(lib);
+    let flat = Procedural::Constant(0.7);
+    assert_eq!(flat.uniform_value(), Some(0.7));
+    for table in [blue as &dyn OffsetTable, &none] {
+        for threshold in [Threshold::ParentMean, Threshold::ChildPoint, Threshold::ParentArea] {
+            for n in [10_000, 30_000] {
+                let request = Request { threshold, ..Request::count(n) };
+                let run = |uniform| s.sample(&Uniform { inner: flat, uniform }, table, &request).unwrap();
+                let read = run(None);
+                assert!(read.samples.len().abs_diff(n) < n / 50, "{threshold:?} {n}: {}", read.samples.len());
+                assert_eq!(read, run(Some(0.7)), "{threshold:?} {n}");
+                assert_eq!(read, s.sample(&flat, table, &request).unwrap(), "{threshold:?} {n}");
+                assert_ne!(read.samples, run(Some(0.35)).samples, "{threshold:?} {n}");
+            }
+        }
+    }
+}
+
 /// A density that forwards everything but [`Density::min_over`], which it answers `floor`
 /// (None: the trait's default, 0).
 struct Floor<'a> {
