@@ -540,6 +540,7 @@ impl<'a> Sampler<'a> {
         O: OffsetTable + ?Sized,
     {
         buffers.samples.clear();
+        let extend_edges = offsets.max_offset() > 0.0;
         let ctx = Ctx {
             density,
             offsets,
@@ -549,11 +550,8 @@ impl<'a> Sampler<'a> {
             scale,
             max_offset: offsets.max_offset(),
             domain: density.domain(),
-            extend_edges: offsets.max_offset() > 0.0,
-            uniform_child: density
-                .uniform_value()
-                .filter(|_| offsets.max_offset() > 0.0)
-                .map(|v| v * norm[0] * norm[1]),
+            extend_edges,
+            uniform_child: density.uniform_value().filter(|_| extend_edges).map(|v| v * norm[0] * norm[1]),
             far_corner: {
                 let d = density.domain();
                 DVec2::new(d.width.next_down(), d.height.next_down())

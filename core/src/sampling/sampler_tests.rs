@@ -444,37 +444,6 @@ fn a_level_limit_caps_the_levels_and_saturates_the_density() {
     assert!(matches!(s.sample(&cam, &offsets, &zero), Err(SampleError::ZeroMaxLevel)));
 }
 
-/// A constant density that answers [`Density::uniform_value`] `uniform` (None: the trait's
-/// default, so the sampler reads every child's f).
-struct Uniform {
-    inner: Procedural,
-    uniform: Option<f64>,
-}
-
-impl Density for Uniform {
-    fn domain(&self) -> crate::points::Domain {
-        self.inner.domain()
-    }
-    fn value(&self, p: DVec2) -> f64 {
-        self.inner.value(p)
-    }
-    fn max_over(&self, r: &crate::density::Rect) -> f64 {
-        self.inner.max_over(r)
-    }
-    fn mean_over(&self, r: &crate::density::Rect) -> f64 {
-        self.inner.mean_over(r)
-    }
-    fn min_over(&self, r: &crate::density::Rect) -> f64 {
-        self.inner.min_over(r)
-    }
-    fn integral(&self) -> f64 {
-        self.inner.integral()
-    }
-    fn uniform_value(&self) -> Option<f64> {
-        self.uniform
-    }
-}
-
 /// A uniform density only saves work: the samples are the same, bit for bit, whether every
 /// child's f is read or taken from the density's uniform value (as `Procedural::Constant`
 /// gives it), for every threshold, without and with a table, at counts where emitting tiles
@@ -492,7 +461,9 @@ fn a_uniform_density_skips_child_reads_without_changing_the_samples() {
         for threshold in [Threshold::ParentMean, Threshold::ChildPoint, Threshold::ParentArea] {
             for n in [10_000, 30_000] {
                 let request = Request { threshold, ..Request::count(n) };
-                let run = |uniform| s.sample(&Uniform { inner: flat, uniform }, table, &request).unwrap();
+                let run = |uniform| {
+                    s.sample(&Overridden { inner: &flat, floor: None, uniform }, table, &request).unwrap()
+                };
                 let read = run(None);
                 assert!(read.samples.len().abs_diff(n) < n / 50, "{threshold:?} {n}: {}", read.samples.len());
                 assert_eq!(read, run(Some(0.7)), "{threshold:?} {n}");
@@ -503,14 +474,17 @@ fn a_uniform_density_skips_child_reads_without_changing_the_samples() {
     }
 }
 
-/// A density that forwards everything but [`Density::min_over`], which it answers `floor`
-/// (None: the trait's default, 0).
-struct Floor<'a> {
-    inner: &'a ImageDensity,
+/// A density that forwards everything to `inner` but two answers a test sets:
+/// [`Density::min_over`] is `floor` where given (None forwards `inner`'s bound), and
+/// [`Density::uniform_value`] is `uniform` (not forwarded: None is the trait's default, so the
+/// sampler reads every child's f).
+struct Overridden<'a, D> {
+    inner: &'a D,
     floor: Option<f64>,
+    uniform: Option<f64>,
 }
 
-impl Density for Floor<'_> {
+impl<D: Density> Density for Overridden<'_, D> {
     fn domain(&self) -> crate::points::Domain {
         self.inner.domain()
     }
@@ -528,6 +502,9 @@ impl Density for Floor<'_> {
     }
     fn integral(&self) -> f64 {
         self.inner.integral()
+    }
+    fn uniform_value(&self) -> Option<f64> {
+        self.uniform
     }
 }
 
@@ -548,7 +525,9 @@ fn a_density_floor_skips_rereads_without_changing_the_samples() {
     .unwrap();
     for threshold in [Threshold::ParentMean, Threshold::ChildPoint, Threshold::ParentArea] {
         let request = Request { threshold, ..Request::count(40_000) };
-        let run = |floor| s.sample(&Floor { inner: &img, floor }, lut, &request).unwrap().samples;
+        let run = |floor| {
+            s.sample(&Overridden { inner: &img, floor, uniform: None }, lut, &request).unwrap().samples
+        };
         let (reread, skipped) = (run(Some(0.0)), run(None));
         assert!(reread.len() > 30_000, "{threshold:?}: {}", reread.len());
         assert_eq!(reread, skipped, "{threshold:?}");
