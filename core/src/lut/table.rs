@@ -223,9 +223,11 @@ impl OffsetLut {
     }
 
     /// ⌊column⌋ within 1 … λ: the lower column of the pair a fractional `column` reads.
+    /// (Through u32, whose saturating conversion is cheaper than usize's, and max/min, which
+    /// unlike `clamp` do not check their bounds' order on every call.)
     #[inline(always)]
     fn lower_column(&self, column: f64) -> usize {
-        (column as usize).clamp(1, self.lambda)
+        (column as u32 as usize).max(1).min(self.lambda)
     }
 
     /// Columns `lo` and `lo` + 1 (at most λ) of `row`: all that ranks below ⌈column⌉ read,
@@ -259,26 +261,39 @@ impl OffsetLut {
         &self.data[row * per_row..(row + 1) * per_row]
     }
 
-    /// Whether ranks below `lo` at the fractional column `lo + frac` interpolate between two
-    /// stored columns without an anchor (2 ≤ `lo` < λ − 1, `frac` > 0): the common case,
-    /// which [`OffsetLut::lerp_stored`] answers without [`between_columns`]' dispatch.
+    /// Whether every rank up to `lo` at the fractional column `lo + frac` reads stored
+    /// entries only (`frac` > 0 and `lo` + 1 < λ: neither column is the derived column λ):
+    /// the common case, which [`StoredPair::offset`] answers without
+    /// [`between_columns`]' dispatch.
     #[inline(always)]
-    fn lerps_stored(&self, lo: usize, frac: f64) -> bool {
-        (2..self.lambda - 1).contains(&lo) && frac > 0.0
+    fn reads_stored(&self, lo: usize, frac: f64) -> bool {
+        frac > 0.0 && lo + 1 < self.lambda
     }
 
-    /// [`between_columns`]' interpolation `a + (b − a)·frac` for `rank` < `lo` of the row
-    /// `stored`, with a and b its entries in columns `lo` and `lo` + 1 as [`Run::offset`]
-    /// converts them (the same operations, so the same bits), when
-    /// [`OffsetLut::lerps_stored`] holds.
+    /// [`StoredPair::offset`] of `rank` ≤ `lo` for the row `row` (entries `stored`) at the
+    /// fractional column `lo + frac`, computed from the row directly (the same operations, so
+    /// the same bits): what a child at its own column reads.
     #[inline(always)]
-    fn lerp_stored(&self, stored: &[[i8; 2]], lo: usize, rank: usize, frac: f64) -> DVec2 {
-        let at = |column: usize| {
-            let v = stored[entry(column, rank)];
-            DVec2::new(f64::from(v[0]), f64::from(v[1])) * self.quantum[column]
-        };
-        let (a, b) = (at(lo), at(lo + 1));
-        a + (b - a) * frac
+    fn stored_between(&self, stored: &[[i8; 2]], row: usize, lo: usize, rank: usize, frac: f64) -> DVec2 {
+        let b = from_fixed(stored[entry(lo + 1, rank)], self.quantum[lo + 1]);
+        if rank == lo {
+            return b;
+        }
+        let a = from_fixed(stored[entry(lo, rank)], self.quantum[lo]);
+        lerp(if lo == 1 { a + self.anchor[row] } else { a }, b, frac)
+    }
+
+    /// The stored columns `lo` and `lo` + 1 of `row` (whose entries are `stored`), for a
+    /// fractional column `lo + frac` where [`OffsetLut::reads_stored`] holds.
+    #[inline(always)]
+    fn stored_pair<'t>(&'t self, stored: &'t [[i8; 2]], row: usize, lo: usize) -> StoredPair<'t> {
+        StoredPair {
+            lo,
+            a: &stored[entry(lo, 0)..],
+            qa: self.quantum[lo],
+            qb: self.quantum[lo + 1],
+            anchor: (lo == 1).then(|| self.anchor[row]),
+        }
     }
 
     /// Column `column` (1 … λ) of `row`.
@@ -310,17 +325,21 @@ impl OffsetTable for OffsetLut {
     #[inline]
     fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
         let row = self.design.row(parent, self.lambda);
-        // The columns the first ⌈column⌉ ranks read, found once.
-        let pair = self.column_pair(row, self.lower_column(column));
-        let lo = pair.0.column;
+        let lo = self.lower_column(column);
         let frac = column - lo as f64;
-        let done = if self.lerps_stored(lo, frac) { out.len().min(lo) } else { 0 };
-        let stored = self.stored_row(row);
-        for (rank, o) in out[..done].iter_mut().enumerate() {
-            *o = self.lerp_stored(stored, lo, rank, frac);
+        let done = if self.reads_stored(lo, frac) { out.len().min(lo + 1) } else { 0 };
+        if done > 0 {
+            let pair = self.stored_pair(self.stored_row(row), row, lo);
+            for (rank, o) in out[..done].iter_mut().enumerate() {
+                *o = pair.offset(rank, frac);
+            }
         }
-        for (rank, o) in out.iter_mut().enumerate().skip(done) {
-            *o = self.between(row, &pair, column, rank);
+        if done < out.len() {
+            // The columns the remaining ranks read, found once.
+            let pair = self.column_pair(row, lo);
+            for (rank, o) in out.iter_mut().enumerate().skip(done) {
+                *o = self.between(row, &pair, column, rank);
+            }
         }
     }
 
@@ -335,10 +354,10 @@ impl OffsetTable for OffsetLut {
             let lo = self.lower_column(column);
             let frac = column - lo as f64;
             let j = rank as usize;
-            if j < lo && self.lerps_stored(lo, frac) {
-                // Read straight from the row: children's columns differ, so a pair is rarely
-                // reused.
-                *o = self.lerp_stored(stored, lo, j, frac);
+            if j <= lo && self.reads_stored(lo, frac) {
+                // Read straight from the row: building a StoredPair per child, or keeping the
+                // last child's, measured slower.
+                *o = self.stored_between(stored, row, lo, j, frac);
                 continue;
             }
             let runs = match pair {
@@ -364,6 +383,18 @@ impl OffsetTable for OffsetLut {
 pub fn column1_starts(library: &RuleLibrary, design: KeyDesign) -> Vec<DVec2> {
     let centroid = CentroidOffsets::new(library);
     design.parents(library).into_iter().map(|p| centroid.offset(p, 1, 0)).collect()
+}
+
+/// A stored fixed-point entry in lattice units of its column's `quantum` (no anchor).
+#[inline(always)]
+fn from_fixed(v: [i8; 2], quantum: f64) -> DVec2 {
+    DVec2::new(f64::from(v[0]), f64::from(v[1])) * quantum
+}
+
+/// `a + (b − a)·frac`: [`between_columns`]' interpolation, operation for operation.
+#[inline(always)]
+fn lerp(a: DVec2, b: DVec2, frac: f64) -> DVec2 {
+    a + (b - a) * frac
 }
 
 /// Steps to fixed point, or None if not finite or beyond ±[`MAX_STEPS`].
@@ -397,14 +428,41 @@ impl Run<'_> {
         match self.entries {
             Entries::Derived(last) => last[rank],
             Entries::Stored { fixed, quantum, anchor } => {
-                let v = fixed[rank];
-                let o = DVec2::new(f64::from(v[0]), f64::from(v[1])) * quantum;
+                let o = from_fixed(fixed[rank], quantum);
                 match anchor {
                     Some(anchor) => o + anchor,
                     None => o,
                 }
             }
         }
+    }
+}
+
+/// Columns `lo` and `lo` + 1 of one row, both stored (`lo` + 1 < λ): what every rank up to
+/// `lo` reads at a fractional column `lo + frac`, `frac` > 0.
+struct StoredPair<'a> {
+    lo: usize,
+    /// The row's entries from column `lo`'s first: column `lo` + 1 follows it directly.
+    a: &'a [[i8; 2]],
+    qa: f64,
+    qb: f64,
+    /// Column 1's anchor, when `lo` = 1.
+    anchor: Option<DVec2>,
+}
+
+impl StoredPair<'_> {
+    /// [`between_columns`] for `rank` ≤ `lo`: for `rank` < `lo` the interpolation
+    /// `a + (b − a)·frac` between the columns (column 1's entry plus its anchor), for `rank` =
+    /// `lo` column `lo` + 1's entry. The same operations as [`Run::offset`] and
+    /// [`between_columns`], so the same bits.
+    #[inline(always)]
+    fn offset(&self, rank: usize, frac: f64) -> DVec2 {
+        let b = from_fixed(self.a[self.lo + rank], self.qb);
+        if rank == self.lo {
+            return b;
+        }
+        let a = from_fixed(self.a[rank], self.qa);
+        lerp(self.anchor.map_or(a, |anchor| a + anchor), b, frac)
     }
 }
 

@@ -36,7 +36,8 @@
 //!   interpolated between columns ⌊ρ⌋ and ⌈ρ⌉ (ρ = ρ_T or ρ_j, clamped to 1..=λ; a rank that
 //!   only column ⌈ρ⌉ holds takes that column's offset); it is kept if it lies in the region
 //!   and f > 0 there (read again only if [`Density::min_over`] of the tile's bounds disc does
-//!   not already prove it).
+//!   not already prove it; a uniform density is positive exactly on its domain, so there it is
+//!   a domain test).
 //! - **The domain's edge, with a table**: a child centroid outside the density's domain reads
 //!   f at the nearest point of the domain (edge extension) for its threshold, and is kept only
 //!   if its offset moved it into the region. So children moved in across the edge balance
@@ -823,11 +824,17 @@ impl<'a> Sampler<'a> {
                 p
             } else {
                 let p = base + complex_mul(self.child_centroid[s + j] + offset, to_unit);
-                let everywhere = *positive.get_or_insert_with(|| {
-                    let (centre, radius) = self.bounds_disc(ctx, &e.tile, base);
-                    ctx.density.min_over(&DensityRect::around(centre, radius)) > 0.0
-                });
-                if !everywhere && ctx.density.value(p) <= 0.0 {
+                let positive_at_p = if ctx.uniform_child.is_some() {
+                    // A uniform density (positive: this child passed its threshold) is
+                    // positive exactly on its domain.
+                    ctx.domain.contains(p)
+                } else {
+                    *positive.get_or_insert_with(|| {
+                        let (centre, radius) = self.bounds_disc(ctx, &e.tile, base);
+                        ctx.density.min_over(&DensityRect::around(centre, radius)) > 0.0
+                    }) || ctx.density.value(p) > 0.0
+                };
+                if !positive_at_p {
                     return;
                 }
                 p
