@@ -10,7 +10,7 @@
 
 use super::key::KeyDesign;
 use crate::DVec2;
-use crate::sampling::{CentroidOffsets, OffsetTable, ParentKey, between_columns, complex_mul};
+use crate::sampling::{CentroidOffsets, OffsetTable, ParentKey, between_columns, complex_mul, lerp};
 use crate::tiling::{RuleLibrary, ShapeBounds};
 
 /// Fixed-point steps per mean spacing of a column's points: a stored offset is an i8 pair
@@ -389,12 +389,6 @@ pub fn column1_starts(library: &RuleLibrary, design: KeyDesign) -> Vec<DVec2> {
 #[inline(always)]
 fn from_fixed(v: [i8; 2], quantum: f64) -> DVec2 {
     DVec2::new(f64::from(v[0]), f64::from(v[1])) * quantum
-}
-
-/// `a + (b − a)·frac`: [`between_columns`]' interpolation, operation for operation.
-#[inline(always)]
-fn lerp(a: DVec2, b: DVec2, frac: f64) -> DVec2 {
-    a + (b - a) * frac
 }
 
 /// Steps to fixed point, or None if not finite or beyond ±[`MAX_STEPS`].

@@ -8,8 +8,8 @@
 pub mod offsets;
 pub mod sampler;
 
-pub(crate) use offsets::complex_mul;
 pub use offsets::{CentroidOffsets, OffsetTable, ParentKey, between_columns, interpolated_offset};
+pub(crate) use offsets::{complex_mul, lerp};
 pub use sampler::{
     Amount, MAX_COUNT, Request, Sample, SampleBuffers, SampleError, SampleStats, SampleSummary, Sampler,
     Sampling, TASKS, Threshold,

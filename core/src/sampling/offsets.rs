@@ -87,9 +87,7 @@ pub fn between_columns(column: f64, rank: u32, at: impl Fn(u32) -> DVec2) -> DVe
     let lo = column as u32;
     let frac = column - f64::from(lo);
     if rank < lo && frac > 0.0 {
-        let a = at(lo);
-        let b = at(lo + 1);
-        a + (b - a) * frac
+        lerp(at(lo), at(lo + 1), frac)
     } else {
         let hi = if frac > 0.0 { lo + 1 } else { lo };
         at(hi.max(rank + 1))
@@ -163,6 +161,13 @@ impl OffsetTable for CentroidOffsets {
     fn name(&self) -> &str {
         "none"
     }
+}
+
+/// `a + (b − a)·frac`: the interpolation between two columns of [`between_columns`] (a table's
+/// fast path that bypasses it uses this too, so its results are the same bits).
+#[inline(always)]
+pub(crate) fn lerp(a: DVec2, b: DVec2, frac: f64) -> DVec2 {
+    a + (b - a) * frac
 }
 
 /// Complex product of two plane vectors read as complex numbers.
