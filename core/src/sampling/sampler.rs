@@ -541,7 +541,8 @@ impl<'a> Sampler<'a> {
         O: OffsetTable + ?Sized,
     {
         buffers.samples.clear();
-        let extend_edges = offsets.max_offset() > 0.0;
+        let max_offset = offsets.max_offset();
+        let extend_edges = max_offset > 0.0;
         let ctx = Ctx {
             density,
             offsets,
@@ -549,7 +550,7 @@ impl<'a> Sampler<'a> {
             threshold: request.threshold,
             norm,
             scale,
-            max_offset: offsets.max_offset(),
+            max_offset,
             domain: density.domain(),
             extend_edges,
             uniform_child: density.uniform_value().filter(|_| extend_edges).map(|v| v * norm[0] * norm[1]),
