@@ -82,6 +82,11 @@ pub struct Args {
     /// Descent iterations per column, overriding the --quick/full value.
     #[arg(long, value_name = "N")]
     iterations: Option<usize>,
+    /// Watch the tiling's hex lattices for Bragg peaks at every peak check and push down
+    /// every one above the target power: 1 the parents' hexes, 2 also the grandparents'
+    /// (0, the default, watches none). Slower per column; see README.
+    #[arg(long, value_name = "GENERATIONS", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=2))]
+    lattice_guard: u32,
     #[command(flatten)]
     tiling: TilingArgs,
     /// Print the summary as one JSON object (keys file, bytes, rows, key, target, seconds,
@@ -113,6 +118,7 @@ pub fn run(args: &Args) -> Result<()> {
         }
         params.iterations = iterations;
     }
+    params.lattice_generations = args.lattice_guard;
     let lib = args.tiling.library()?;
     let base = match (&args.from, &args.columns) {
         (Some(path), Some(list)) => {

@@ -19,7 +19,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::key::KeyDesign;
-use super::peaks::PeakGuard;
+use super::peaks::{PeakGuard, WatchedLattice};
 use super::table::{
     LutMeta, MAX_STEPS, OffsetLut, TableError, column1_starts, entries_per_row, entry, quantum,
 };
@@ -118,6 +118,14 @@ pub struct BakeParams {
     /// Suppress spurious spectral peaks during the descent ([`super::peaks::PeakGuard`]),
     /// detecting them every this many iterations; 0 turns the guard off.
     pub peak_check_every: usize,
+    /// Hex lattices the peak guard watches at every check, counted upward from the children:
+    /// 0 none, 1 the parents' hexes, 2 also the grandparents'. The tiling's structure puts
+    /// Bragg peaks on their reciprocal vectors (at 10⁶ uniform points, amplitudes up to 0.07
+    /// with the parents' and 0.05 with the grandparents', measured on the default tiling),
+    /// each too weak in a detection square to be found, but coherent over every window.
+    /// Every reciprocal vector between 0.5 and 3 √n is measured ([`super::peaks::WatchedLattice`]).
+    /// Needs `peak_check_every` > 0.
+    pub lattice_generations: u32,
     /// Root seed of the window's tiling.
     pub seed: u64,
 }
@@ -132,6 +140,7 @@ impl BakeParams {
             margin: 4.5,
             min_count: 1,
             peak_check_every: 10,
+            lattice_generations: 0,
             seed,
         }
     }
@@ -146,9 +155,10 @@ impl BakeParams {
         self.parents.max(self.min_points.div_ceil(column.max(1)))
     }
 
-    /// One line for the file's metadata.
+    /// One line for the file's metadata (`lattice_generations` only when not 0, so files
+    /// baked before it existed keep their bytes).
     pub fn describe(&self) -> String {
-        format!(
+        let mut line = format!(
             "parents={} min_points={} iterations={} margin={} min_count={} peak_check_every={}",
             self.parents,
             self.min_points,
@@ -156,9 +166,21 @@ impl BakeParams {
             self.margin,
             self.min_count,
             self.peak_check_every
-        )
+        );
+        if self.lattice_generations > 0 {
+            line.push_str(&format!(" lattice_generations={}", self.lattice_generations));
+        }
+        line
     }
 }
+
+/// The band of reciprocal vectors of watched lattices ([`BakeParams::lattice_generations`]),
+/// in units of √n (n: points per unit area): from where a window's edges stop leaking power
+/// to the end of METRICS.md's 2D peak range.
+const LATTICE_K_LO_OVER_SQRT_N: f64 = 0.5;
+
+/// See [`LATTICE_K_LO_OVER_SQRT_N`].
+const LATTICE_K_HI_OVER_SQRT_N: f64 = 3.0;
 
 /// How far (per axis, in fixed-point steps of its column) a baked entry may move from its
 /// start: just inside the stored range, so every result quantizes.
@@ -557,6 +579,14 @@ fn optimize_column(
     let mut sum = vec![DVec2::ZERO; offsets.len()];
     let mut count = vec![0u32; offsets.len()];
     let mut guard = PeakGuard::new();
+    for generations in 1..=params.lattice_generations {
+        let [a1, a2] = window.hex_lattice(generations);
+        guard.watch(WatchedLattice {
+            basis: [a1 * scale, a2 * scale],
+            k_lo: LATTICE_K_LO_OVER_SQRT_N / spacing,
+            k_hi: LATTICE_K_HI_OVER_SQRT_N / spacing,
+        });
+    }
     let mut guard_moves = vec![DVec2::ZERO; offsets.len()];
     let slot_of = |i: usize| window.row(i / column) * column + i % column;
     for t in 0..params.iterations {

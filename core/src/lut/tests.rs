@@ -142,6 +142,35 @@ fn columns_bake_independently_and_min_points_changes_only_the_low_columns() {
     assert_eq!(params.parents_for(3), 600);
 }
 
+/// A bake watching the tiling's hex lattices is as reproducible as any (the same entries for
+/// one thread and for all), and the watch changes the table: the tiling's lattice peaks are
+/// above the target power in the window from the start (control: without it, other entries).
+#[test]
+fn a_lattice_guarded_bake_is_reproducible_and_acts() {
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    let start = initial_offsets(lib(), KeyDesign::Shape);
+    let run = |params: &BakeParams| {
+        bake_columns(
+            lib(),
+            KeyDesign::Shape,
+            &objective,
+            params,
+            &[3, 20],
+            start.clone(),
+            &AtomicBool::new(false),
+            |_| {},
+        )
+        .unwrap()
+    };
+    let guarded = BakeParams { lattice_generations: 2, ..tiny_params() };
+    let all = run(&guarded);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&guarded));
+    assert!(one == all, "one thread and all threads bake the same entries");
+    assert!(run(&tiny_params()) != all, "the lattice watch changes the table");
+    assert!(guarded.describe().ends_with(" lattice_generations=2"), "{}", guarded.describe());
+    assert!(!tiny_params().describe().contains("lattice"), "{}", tiny_params().describe());
+}
+
 /// A re-bake of some columns over another table gives those columns as the whole bake does
 /// and keeps the rest of the base (control: the base differs from the whole bake there).
 #[test]

@@ -41,6 +41,8 @@ pub mod validate;
 mod descent_tests;
 #[cfg(test)]
 mod reference_tests;
+#[cfg(test)]
+mod variant_study;
 
 pub use border::{EdgeWord, Triplet, TripletCandidates, admissible_triplets, lemma2_count};
 pub use collar::{
