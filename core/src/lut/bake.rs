@@ -124,7 +124,7 @@ pub struct BakeParams {
     /// with the parents' and 0.05 with the grandparents', measured on the default tiling),
     /// each too weak in a detection square to be found, but coherent over every window.
     /// Every reciprocal vector between 0.5 and 3 √n is measured ([`super::peaks::WatchedLattice`]).
-    /// Needs `peak_check_every` > 0.
+    /// At most [`MAX_LATTICE_GENERATIONS`]; needs `peak_check_every` > 0 (refused otherwise).
     pub lattice_generations: u32,
     /// Root seed of the window's tiling.
     pub seed: u64,
@@ -181,6 +181,10 @@ const LATTICE_K_LO_OVER_SQRT_N: f64 = 0.5;
 
 /// See [`LATTICE_K_LO_OVER_SQRT_N`].
 const LATTICE_K_HI_OVER_SQRT_N: f64 = 3.0;
+
+/// Most hex lattices watched ([`BakeParams::lattice_generations`]): the parents' and the
+/// grandparents'. The next one has λ times as many reciprocal vectors in the band.
+pub const MAX_LATTICE_GENERATIONS: u32 = 2;
 
 /// How far (per axis, in fixed-point steps of its column) a baked entry may move from its
 /// start: just inside the stored range, so every result quantizes.
@@ -461,6 +465,16 @@ fn check(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
     }
     if !(params.margin.is_finite() && (0.0..=50.0).contains(&params.margin)) {
         return bad("margin", params.margin, "in [0, 50] spacings");
+    }
+    if params.lattice_generations > MAX_LATTICE_GENERATIONS {
+        return bad("lattice_generations", f64::from(params.lattice_generations), "0, 1 or 2");
+    }
+    if params.lattice_generations > 0 && params.peak_check_every == 0 {
+        return bad(
+            "lattice_generations",
+            f64::from(params.lattice_generations),
+            "0 when the peak guard is off",
+        );
     }
     match objective {
         Objective::Gbn { sigma_factor, step, final_step_ratio } => {

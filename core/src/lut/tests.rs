@@ -284,9 +284,12 @@ fn a_cancelled_bake_stops_with_an_error() {
 fn bad_parameters_are_refused() {
     let objective = Objective::for_target(&crate::optimize::Target::Gbn);
     let no = AtomicBool::new(false);
-    for params in
-        [BakeParams { parents: 3, ..tiny_params() }, BakeParams { margin: f64::NAN, ..tiny_params() }]
-    {
+    for params in [
+        BakeParams { parents: 3, ..tiny_params() },
+        BakeParams { margin: f64::NAN, ..tiny_params() },
+        BakeParams { lattice_generations: 3, ..tiny_params() },
+        BakeParams { lattice_generations: 1, peak_check_every: 0, ..tiny_params() },
+    ] {
         let r = bake(lib(), KeyDesign::Shape, &objective, &params, LutMeta::default(), &no, |_| {});
         assert!(matches!(r, Err(BakeError::Parameter { .. })), "{params:?}");
     }
