@@ -215,8 +215,9 @@ impl PeakGuard {
     /// Adds to `moves[slot]` (torus units) the damped first-order step that brings every
     /// active peak whose power over the counted points exceeds [`TARGET_POWER`] down to it,
     /// where point `i` is moved with its table entry `slot_of(i)`. With `full`, every recorded
-    /// peak is measured and the active set is renewed (call it so after [`PeakGuard::detect`]);
-    /// otherwise only the active ones are, and those that fell to the target leave the set.
+    /// peak is measured, every watched lattice is checked ([`PeakGuard::watch`]) and both active
+    /// sets are renewed (call it so after [`PeakGuard::detect`]); otherwise only the active ones
+    /// are measured, and those that fell to the target leave their set.
     /// Returns the largest power measured before the step.
     pub fn suppress(
         &mut self,
