@@ -594,7 +594,7 @@ fn optimize_column(
     let mut count = vec![0u32; offsets.len()];
     let mut guard = PeakGuard::new();
     for generations in 1..=params.lattice_generations {
-        let [a1, a2] = window.hex_lattice(generations);
+        let [a1, a2] = window.hex_lattice(generations).map_err(TraverseError::from)?;
         guard.watch(WatchedLattice {
             basis: [a1 * scale, a2 * scale],
             k_lo: LATTICE_K_LO_OVER_SQRT_N / spacing,

@@ -27,6 +27,7 @@
 use rayon::prelude::*;
 
 use crate::DVec2;
+use crate::optimize::torus_grid::wrap_point;
 use crate::spectrum::{Method, periodogram};
 
 /// Power from which a periodogram maximum is recorded as a peak. The periodogram of
@@ -131,15 +132,8 @@ impl PeakGuard {
             if lattice.k_hi.is_nan() || lattice.k_hi <= 0.0 {
                 continue;
             }
-            let u: Vec<DVec2> = counted
-                .iter()
-                .map(|p| {
-                    let v = DVec2::new(b1.dot(*p), b2.dot(*p));
-                    let f = v - v.floor();
-                    // x − ⌊x⌋ rounds to 1 for tiny negative x.
-                    DVec2::new(if f.x < 1.0 { f.x } else { 0.0 }, if f.y < 1.0 { f.y } else { 0.0 })
-                })
-                .collect();
+            let u: Vec<DVec2> =
+                counted.iter().map(|p| wrap_point(DVec2::new(b1.dot(*p), b2.dot(*p)))).collect();
             // |m|² = (g·a1)² + (g·a2)² ≤ (|a1|² + |a2|²)·|g|².
             let [a1, a2] = lattice.basis;
             let kmax = (lattice.k_hi * (a1.length_squared() + a2.length_squared()).sqrt()).ceil() as usize;
@@ -325,8 +319,8 @@ mod tests {
 
     /// White noise in [0.1, 0.9]² of which every 20th point sits on a site of a hex lattice of
     /// spacing 0.005, and that lattice's basis. Its reciprocal vectors carry Bragg peaks of
-    /// power about (n/20)²/n = n/400 = 100 (80 here): far above [`TARGET_POWER`], but 41 in a detection square
-    /// of 16 384 points, below [`DETECT_POWER`].
+    /// power about (n/20)²/n = n/400 = 100 (80 here): far above [`TARGET_POWER`], but 41 in a
+    /// detection square of 16 384 points, below [`DETECT_POWER`].
     fn weak_lattice() -> (Vec<DVec2>, [DVec2; 2]) {
         let n = 40_000;
         let d = 0.005;

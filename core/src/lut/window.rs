@@ -4,7 +4,7 @@
 
 use super::key::KeyDesign;
 use crate::DVec2;
-use crate::lattice::Cell;
+use crate::lattice::{Cell, LatticeError, Subdivision};
 use crate::sampling::ParentKey;
 use crate::tiling::traverse::{Query, Rect, Root, TraverseError, Traverser, tiles_per_unit_square};
 use crate::tiling::{RuleLibrary, ShapeBounds};
@@ -23,9 +23,8 @@ pub struct Window {
     children: Vec<DVec2>,
     /// Hex-lattice area of one parent, level-(k + 1) units: λ·m·√3/2.
     parent_area: f64,
-    /// α, the subdivision's lattice scaling (a level-k hex z sits at α·z in level-(k + 1)
-    /// cells).
-    alpha: Cell,
+    /// The tiling's subdivision (a level-k hex z sits at α·z in level-(k + 1) cells).
+    subdivision: Subdivision,
 }
 
 impl Window {
@@ -63,7 +62,7 @@ impl Window {
             inner: Vec::new(),
             children: Vec::new(),
             parent_area: (lambda * m) as f64 * 3f64.sqrt() / 2.0,
-            alpha: sub.alpha(),
+            subdivision: sub,
         };
         let mut origin = None;
         for g in grandparents {
@@ -119,13 +118,10 @@ impl Window {
 
     /// A basis of the hex lattice `generations` levels above the children (1: the parents'
     /// level-k hexes, 2: the grandparents'), window units: α^g·1 and α^g·ω.
-    pub fn hex_lattice(&self, generations: u32) -> [DVec2; 2] {
-        let mut a = Cell::ONE;
-        for _ in 0..generations {
-            a = a.checked_mul(self.alpha).expect("α^g stays far inside the coordinate limits");
-        }
-        let w = a.checked_mul(Cell::new(0, 1)).expect("α^g·ω stays far inside the coordinate limits");
-        [a.center(), w.center()]
+    /// `generations` is at most the deepest level, or [`LatticeError::LevelTooDeep`].
+    pub fn hex_lattice(&self, generations: u32) -> Result<[DVec2; 2], LatticeError> {
+        let a = self.subdivision.alpha_pow(generations)?;
+        Ok([a.center(), a.checked_mul(Cell::OMEGA)?.center()])
     }
 
     /// Mean spacing of the points of rank-range column `column` (r points per parent),
