@@ -83,9 +83,10 @@ pub struct Args {
     #[arg(long, value_name = "N")]
     iterations: Option<usize>,
     /// Watch the tiling's hex lattices for Bragg peaks at every peak check and push down
-    /// every one above the target power: 1 the parents' hexes, 2 also the grandparents'
-    /// (0, the default, watches none). Slower per column; see README.
-    #[arg(long, value_name = "GENERATIONS", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=2))]
+    /// every one above the target power: 1 the parents' hexes, 2 also the grandparents', 3
+    /// also the great-grandparents' (0, the default, watches none). Slower per column; see
+    /// README.
+    #[arg(long, value_name = "GENERATIONS", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=3))]
     lattice_guard: u32,
     #[command(flatten)]
     tiling: TilingArgs,

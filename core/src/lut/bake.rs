@@ -19,7 +19,8 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::key::KeyDesign;
-use super::peaks::{PeakGuard, WatchedLattice};
+use super::lattice_guard::{LatticeGuard, WatchedLattice};
+use super::peaks::PeakGuard;
 use super::table::{
     LutMeta, MAX_STEPS, OffsetLut, TableError, column1_starts, entries_per_row, entry, quantum,
 };
@@ -118,12 +119,14 @@ pub struct BakeParams {
     /// Suppress spurious spectral peaks during the descent ([`super::peaks::PeakGuard`]),
     /// detecting them every this many iterations; 0 turns the guard off.
     pub peak_check_every: usize,
-    /// Hex lattices the peak guard watches at every check, counted upward from the children:
-    /// 0 none, 1 the parents' hexes, 2 also the grandparents'. The tiling's structure puts
+    /// Hex lattices watched ([`super::lattice_guard::LatticeGuard`]) at every peak check,
+    /// counted upward from the children: 0 none, 1 the parents' hexes, 2 also the
+    /// grandparents', 3 also the great-grandparents' (the reciprocal lattice of the highest
+    /// contains those of the others, so it alone is watched). The tiling's structure puts
     /// Bragg peaks on their reciprocal vectors (at 10⁶ uniform points, amplitudes up to 0.07
     /// with the parents' and 0.05 with the grandparents', measured on the default tiling),
     /// each too weak in a detection square to be found, but coherent over every window.
-    /// Every reciprocal vector between 0.5 and 3 √n is measured ([`super::peaks::WatchedLattice`]).
+    /// Every reciprocal vector between 0.5 and 3 √n is measured.
     /// At most [`MAX_LATTICE_GENERATIONS`]; needs `peak_check_every` > 0 (refused otherwise).
     pub lattice_generations: u32,
     /// Root seed of the window's tiling.
@@ -182,9 +185,11 @@ const LATTICE_K_LO_OVER_SQRT_N: f64 = 0.5;
 /// See [`LATTICE_K_LO_OVER_SQRT_N`].
 const LATTICE_K_HI_OVER_SQRT_N: f64 = 3.0;
 
-/// Most hex lattices watched ([`BakeParams::lattice_generations`]): the parents' and the
-/// grandparents'. The next one has λ times as many reciprocal vectors in the band.
-pub const MAX_LATTICE_GENERATIONS: u32 = 2;
+/// Most hex lattices watched ([`BakeParams::lattice_generations`]): the parents', the
+/// grandparents' and the great-grandparents', the generations whose classes are the position
+/// key's slots (see [`super::lattice_guard`]); each has λ times as many reciprocal vectors in
+/// the band as the one below it.
+pub const MAX_LATTICE_GENERATIONS: u32 = 3;
 
 /// How far (per axis, in fixed-point steps of its column) a baked entry may move from its
 /// start: just inside the stored range, so every result quantizes.
@@ -467,7 +472,7 @@ fn check(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
         return bad("margin", params.margin, "in [0, 50] spacings");
     }
     if params.lattice_generations > MAX_LATTICE_GENERATIONS {
-        return bad("lattice_generations", f64::from(params.lattice_generations), "0, 1 or 2");
+        return bad("lattice_generations", f64::from(params.lattice_generations), "0 to 3");
     }
     if params.lattice_generations > 0 && params.peak_check_every == 0 {
         return bad(
@@ -593,14 +598,19 @@ fn optimize_column(
     let mut sum = vec![DVec2::ZERO; offsets.len()];
     let mut count = vec![0u32; offsets.len()];
     let mut guard = PeakGuard::new();
-    for generations in 1..=params.lattice_generations {
-        let [a1, a2] = window.hex_lattice(generations).map_err(TraverseError::from)?;
-        guard.watch(WatchedLattice {
+    // The reciprocal lattice of the hexes `lattice_generations` levels up contains those of
+    // every level below it (their lattices contain its lattice), so watching it watches all.
+    let mut watched = Vec::new();
+    if params.lattice_generations > 0 {
+        let [a1, a2] = window.hex_lattice(params.lattice_generations).map_err(TraverseError::from)?;
+        watched.push(WatchedLattice {
             basis: [a1 * scale, a2 * scale],
             k_lo: LATTICE_K_LO_OVER_SQRT_N / spacing,
             k_hi: LATTICE_K_HI_OVER_SQRT_N / spacing,
         });
     }
+    // Built from the first iteration's points (the classes do not change with the offsets).
+    let mut lattice_guard: Option<LatticeGuard> = None;
     let mut guard_moves = vec![DVec2::ZERO; offsets.len()];
     let slot_of = |i: usize| window.row(i / column) * column + i % column;
     for t in 0..params.iterations {
@@ -621,6 +631,11 @@ fn optimize_column(
         guard_moves.fill(DVec2::ZERO);
         if params.peak_check_every > 0 {
             guard.suppress(&points, &mask, slot_of, &mut guard_moves, check);
+        }
+        if !watched.is_empty() {
+            lattice_guard
+                .get_or_insert_with(|| LatticeGuard::new(&watched, &points, &mask, slot_of))
+                .suppress(&points, &mut guard_moves, check);
         }
         forces_of.compute(&mut grid, &points, spacing, &mask, &mut forces);
         sum.fill(DVec2::ZERO);

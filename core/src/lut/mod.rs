@@ -7,6 +7,7 @@
 //! - [`window`]: patches of the tiling the bake optimizes.
 //! - [`bake`]: the tied-parameter optimization that fills a table.
 //! - [`peaks`]: keeping a bake from crystallizing (spurious spectral peaks).
+//! - [`lattice_guard`]: keeping a bake's points off the tiling's own hex lattices.
 //! - [`eval`]: measuring a table in uniform windows of the sampler.
 //! - [`shipped`]: the tables that ship with trihex (`blue`, `step`), decoded on first use.
 
@@ -14,6 +15,7 @@ pub mod bake;
 pub mod eval;
 pub mod file;
 pub mod key;
+pub mod lattice_guard;
 pub mod peaks;
 pub mod shipped;
 pub mod table;

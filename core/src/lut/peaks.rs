@@ -17,7 +17,8 @@
 //! entries against the gradient of that power by a damped Polyak step (the
 //! move that would bring it to the target to first order). The entries' blue-noise descent
 //! is otherwise unchanged, so the result is the blue-noise table closest to the unconstrained
-//! one whose spectrum has no spurious peak.
+//! one whose spectrum has no spurious peak. Peaks too weak for the detection square whose
+//! places are known, those on the tiling's own hex lattices, are [`super::lattice_guard`]'s.
 //!
 //! Units: points and wave vectors are in the bake's torus units (cycles per torus unit for
 //! wave vectors); powers are |Σ_j exp(−2πi k·x_j)|² / n, so a point set without order has
@@ -27,7 +28,6 @@
 use rayon::prelude::*;
 
 use crate::DVec2;
-use crate::optimize::torus_grid::wrap_point;
 use crate::spectrum::{Method, periodogram};
 
 /// Power from which a periodogram maximum is recorded as a peak. The periodogram of
@@ -62,30 +62,6 @@ const DETECT_KMIN_OVER_SQRT_N: f64 = 0.5;
 /// peak, in frequency units of the detection square.
 const SAME_PEAK: f64 = 1.5;
 
-/// A lattice whose reciprocal vectors a [`PeakGuard`] watches: one of the tiling's hex
-/// lattices (the parents' or the grandparents' hexes), on which the tiling's own structure
-/// puts Bragg peaks.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WatchedLattice {
-    /// A basis of the lattice, torus units.
-    pub basis: [DVec2; 2],
-    /// The band watched: reciprocal vectors g with `k_lo` < |g| ≤ `k_hi` (cycles per torus
-    /// unit).
-    pub k_lo: f64,
-    /// See `k_lo`.
-    pub k_hi: f64,
-}
-
-impl WatchedLattice {
-    /// The reciprocal basis b_i (b_i·a_j = δ_ij), or None for a degenerate basis.
-    fn reciprocal(&self) -> Option<[DVec2; 2]> {
-        let [a1, a2] = self.basis;
-        let det = a1.perp_dot(a2);
-        (det != 0.0 && det.is_finite())
-            .then(|| [DVec2::new(a2.y, -a2.x) / det, DVec2::new(-a1.y, a1.x) / det])
-    }
-}
-
 /// The peaks recorded so far in one column's bake.
 #[derive(Clone, Debug, Default)]
 pub struct PeakGuard {
@@ -94,61 +70,12 @@ pub struct PeakGuard {
     /// Indices into `peaks` of those above [`TARGET_POWER`] at the last full check: the only
     /// ones measured (and pushed down) between checks.
     active: Vec<usize>,
-    /// Lattices whose reciprocal vectors in their band are all measured at every full check.
-    lattices: Vec<WatchedLattice>,
-    /// Reciprocal vectors of `lattices` above [`TARGET_POWER`] at the last full check (one of
-    /// each ±g pair), measured and pushed down between checks like `active`.
-    lattice_active: Vec<DVec2>,
 }
 
 impl PeakGuard {
     /// A guard with no recorded peak.
     pub fn new() -> PeakGuard {
         PeakGuard::default()
-    }
-
-    /// Watches every reciprocal vector of `lattice` in its band: each full check of
-    /// [`PeakGuard::suppress`] measures all of them at once and pushes down those above
-    /// [`TARGET_POWER`], however far below [`DETECT_POWER`] they are. These are the peaks a
-    /// tiling puts on its own hex lattices, whose places are known in advance.
-    pub fn watch(&mut self, lattice: WatchedLattice) {
-        self.lattices.push(lattice);
-    }
-
-    /// The reciprocal vectors of the watched lattices found above [`TARGET_POWER`] at the last
-    /// full check and not brought down to it since (cycles per torus unit).
-    pub fn lattice_active(&self) -> &[DVec2] {
-        &self.lattice_active
-    }
-
-    /// Renews `lattice_active`: the power of every reciprocal vector g of every watched
-    /// lattice in its band over `counted`, from one periodogram per lattice of the points'
-    /// lattice coordinates u = (b1·x, b2·x) mod 1 (g = m1·b1 + m2·b2 with integer m, so
-    /// g·x ≡ m·u and the power at g is the periodogram of u at m).
-    fn check_lattices(&mut self, counted: &[DVec2]) {
-        self.lattice_active.clear();
-        for lattice in &self.lattices {
-            let Some([b1, b2]) = lattice.reciprocal() else { continue };
-            if lattice.k_hi.is_nan() || lattice.k_hi <= 0.0 {
-                continue;
-            }
-            let u: Vec<DVec2> =
-                counted.iter().map(|p| wrap_point(DVec2::new(b1.dot(*p), b2.dot(*p)))).collect();
-            // |m|² = (g·a1)² + (g·a2)² ≤ (|a1|² + |a2|²)·|g|².
-            let [a1, a2] = lattice.basis;
-            let kmax = (lattice.k_hi * (a1.length_squared() + a2.length_squared()).sqrt()).ceil() as usize;
-            let power = periodogram(&[&u], kmax, Method::Fast);
-            for (m1, m2, p) in power.iter() {
-                if p <= TARGET_POWER || (m2, m1) <= (0, 0) {
-                    continue;
-                }
-                let g = b1 * m1 as f64 + b2 * m2 as f64;
-                let len = g.length();
-                if len > lattice.k_lo && len <= lattice.k_hi {
-                    self.lattice_active.push(g);
-                }
-            }
-        }
     }
 
     /// The recorded wave vectors (cycles per torus unit).
@@ -209,9 +136,9 @@ impl PeakGuard {
     /// Adds to `moves[slot]` (torus units) the damped first-order step that brings every
     /// active peak whose power over the counted points exceeds [`TARGET_POWER`] down to it,
     /// where point `i` is moved with its table entry `slot_of(i)`. With `full`, every recorded
-    /// peak is measured, every watched lattice is checked ([`PeakGuard::watch`]) and both active
-    /// sets are renewed (call it so after [`PeakGuard::detect`]); otherwise only the active ones
-    /// are measured, and those that fell to the target leave their set.
+    /// peak is measured and the active set renewed (call it so after [`PeakGuard::detect`]);
+    /// otherwise only the active ones are measured, and those that fell to the target leave
+    /// the set.
     /// Returns the largest power measured before the step.
     pub fn suppress(
         &mut self,
@@ -228,24 +155,15 @@ impl PeakGuard {
         let counted: Vec<usize> = (0..points.len()).filter(|&i| mask[i]).collect();
         if full {
             self.active = (0..self.peaks.len()).collect();
-            if !self.lattices.is_empty() {
-                let at: Vec<DVec2> = counted.iter().map(|&i| points[i]).collect();
-                self.check_lattices(&at);
-            }
         }
         let mut gradient = vec![DVec2::ZERO; moves.len()];
         let mut worst = 0.0f64;
-        let mut push_down = |k: DVec2| {
-            let power = push_down_peak(k, points, &counted, &slot_of, &mut gradient, moves);
+        let peaks = &self.peaks;
+        self.active.retain(|&index| {
+            let power = push_down_peak(peaks[index], points, &counted, &slot_of, &mut gradient, moves);
             worst = worst.max(power);
             power > TARGET_POWER
-        };
-        let mut active = std::mem::take(&mut self.active);
-        active.retain(|&index| push_down(self.peaks[index]));
-        let mut lattice_active = std::mem::take(&mut self.lattice_active);
-        lattice_active.retain(|&k| push_down(k));
-        self.active = active;
-        self.lattice_active = lattice_active;
+        });
         worst
     }
 }
@@ -306,96 +224,6 @@ mod tests {
             .zip(&jitter)
             .map(|(p, j)| DVec2::splat(0.1) + 0.8 * (*p + (*j - DVec2::splat(0.5)) * 0.05 * spacing))
             .collect()
-    }
-
-    /// Power |S(k)|²/n of `points` at wave vector `k`.
-    fn power_at(points: &[DVec2], k: DVec2) -> f64 {
-        let (re, im) = points.iter().fold((0.0, 0.0), |(re, im), p| {
-            let (s, c) = (std::f64::consts::TAU * k.dot(*p)).sin_cos();
-            (re + c, im - s)
-        });
-        (re * re + im * im) / points.len() as f64
-    }
-
-    /// White noise in [0.1, 0.9]² of which every 20th point sits on a site of a hex lattice of
-    /// spacing 0.005, and that lattice's basis. Its reciprocal vectors carry Bragg peaks of
-    /// power about (n/20)²/n = n/400 = 100 (80 here): far above [`TARGET_POWER`], but 41 in a
-    /// detection square of 16 384 points, below [`DETECT_POWER`].
-    fn weak_lattice() -> (Vec<DVec2>, [DVec2; 2]) {
-        let n = 40_000;
-        let d = 0.005;
-        let basis = [DVec2::new(d, 0.0), DVec2::new(0.5 * d, 0.75f64.sqrt() * d)];
-        let noise = crate::baseline::white_noise(n, 17);
-        let points = noise
-            .iter()
-            .enumerate()
-            .map(|(j, p)| {
-                let p = DVec2::splat(0.1) + 0.8 * *p;
-                if j % 20 != 0 {
-                    return p;
-                }
-                // The lattice site nearest p (in lattice coordinates, rounded).
-                let v = p.y / basis[1].y;
-                let u = (p.x - v.round() * basis[1].x) / d;
-                basis[0] * u.round() + basis[1] * v.round()
-            })
-            .collect();
-        (points, basis)
-    }
-
-    /// A watched lattice's peaks are found and brought down although detection misses them;
-    /// control: without watching, they stay.
-    #[test]
-    fn watched_lattice_peaks_too_weak_to_detect_are_suppressed() {
-        let (points, basis) = weak_lattice();
-        let mask = vec![true; points.len()];
-        let root_n = (points.len() as f64 / 0.64).sqrt();
-        let lattice = WatchedLattice { basis, k_lo: 0.5 * root_n, k_hi: 3.0 * root_n };
-        // The first shell of the reciprocal lattice: |g| = 2/(√3·d) ≈ 231 ≈ 0.92·√n.
-        let first = DVec2::new(0.0, 2.0 / (3f64.sqrt() * 0.005));
-        assert!(power_at(&points, first) > 50.0, "{}", power_at(&points, first));
-        let run = |watch: bool| {
-            let mut guard = PeakGuard::new();
-            if watch {
-                guard.watch(lattice);
-            }
-            guard.detect(&points, &mask);
-            assert!(guard.peaks().is_empty(), "detection finds {:?}", guard.peaks());
-            let mut p = points.clone();
-            let mut found = 0;
-            for t in 0..30 {
-                let mut moves = vec![DVec2::ZERO; p.len()];
-                guard.suppress(&p, &mask, |i| i, &mut moves, t % 10 == 0);
-                if t == 0 {
-                    found = guard.lattice_active().len();
-                }
-                for (q, m) in p.iter_mut().zip(&moves) {
-                    *q += *m;
-                }
-            }
-            (found, p)
-        };
-        let (found, moved) = run(true);
-        // 18 of each ±g pair in the band (shells at 1, √3, 2, √7 and 3 times the first).
-        assert_eq!(found, 18);
-        assert!(power_at(&moved, first) < 2.0 * TARGET_POWER, "watched: {}", power_at(&moved, first));
-        // Every reciprocal vector in the band: (m1, m2) with |m| ≤ 3·√n·|a|·√2.
-        let [b1, b2] = lattice.reciprocal().unwrap();
-        let mut worst = 0.0f64;
-        for m2 in 0..=4i32 {
-            for m1 in -4..=4i32 {
-                let g = b1 * f64::from(m1) + b2 * f64::from(m2);
-                if (m2, m1) > (0, 0) && g.length() > lattice.k_lo && g.length() <= lattice.k_hi {
-                    worst = worst.max(power_at(&moved, g));
-                }
-            }
-        }
-        assert!(worst < 2.0 * TARGET_POWER, "largest lattice peak after suppression {worst}");
-        // Control: unwatched, nothing moves and the peaks stay.
-        let (none, unmoved) = run(false);
-        assert_eq!(none, 0);
-        assert_eq!(unmoved, points);
-        assert!(power_at(&unmoved, first) > 50.0);
     }
 
     #[test]

@@ -287,7 +287,7 @@ fn bad_parameters_are_refused() {
     for params in [
         BakeParams { parents: 3, ..tiny_params() },
         BakeParams { margin: f64::NAN, ..tiny_params() },
-        BakeParams { lattice_generations: 3, ..tiny_params() },
+        BakeParams { lattice_generations: 4, ..tiny_params() },
         BakeParams { lattice_generations: 1, peak_check_every: 0, ..tiny_params() },
     ] {
         let r = bake(lib(), KeyDesign::Shape, &objective, &params, LutMeta::default(), &no, |_| {});

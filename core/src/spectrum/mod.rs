@@ -22,7 +22,7 @@ pub use pcf::{PairCorrelation, PcfError, pair_correlation};
 pub use peak::{AmplitudeMap, PeakAmplitude, max_peak_amplitude, peaks_above};
 pub use peak::{max_peak_amplitude_naive, max_peak_amplitude_with};
 pub use periodogram::AUTO_EXACT_MAX_WORK;
-pub use periodogram::{Method, Periodogram, periodogram, periodogram_naive};
+pub use periodogram::{Method, Periodogram, periodogram, periodogram_naive, weighted_periodogram};
 pub use radial::{ANNULUS_WIDTH, RadialSpectrum, annulus_of, radial_spectrum};
 pub use scalars::{
     ANISOTROPY_BAND, NU_EFF_HIGH, NU_EFF_LOW, OMEGA_ONSET_POWER, OMEGA_WINDOW, P_LOW_F_HI, PEAK_K_LO,

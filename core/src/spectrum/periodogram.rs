@@ -188,6 +188,29 @@ pub fn periodogram(sets: &[&[DVec2]], kmax: usize, method: Method) -> Periodogra
     Periodogram { kmax, n: total as f64 / sets.len() as f64, realizations: sets.len(), power }
 }
 
+/// The periodogram of one point set in which point j stands for `weights[j]` coincident points:
+/// P(k) = |Σ_j w_j exp(−2πi k·x_j)|² / Σ_j w_j on the disk |k| ≤ `kmax` (so, for integer
+/// weights, exactly the [`periodogram`] of the set with each point repeated w_j times), by the
+/// NUFFT ([`Method::Fast`]'s accuracy). `n` of the result is Σ_j w_j. Bit-identical for any
+/// rayon thread count.
+///
+/// # Panics
+///
+/// If `weights` and `points` differ in length, or the weights do not have a positive sum.
+pub fn weighted_periodogram(points: &[DVec2], weights: &[f64], kmax: usize) -> Periodogram {
+    assert_eq!(points.len(), weights.len(), "one weight per point");
+    let total: f64 = weights.iter().sum();
+    assert!(total > 0.0, "weights must have a positive sum, not {total}");
+    let mut half = vec![0.0; (kmax + 1) * (2 * kmax + 1)];
+    let mut grid = Vec::new();
+    let inv_n = 1.0 / total;
+    nufft::nufft_half_into(points, Some(weights), kmax, 1.0, &mut grid, &mut half, |h, f: C64| {
+        *h = f.norm_sqr() * inv_n
+    });
+    let power = assemble_power(&half, kmax, grid);
+    Periodogram { kmax, n: total, realizations: 1, power }
+}
+
 /// Rows per task when the full array is assembled from the half plane: the half plane is
 /// kx-major, the full array ky-major, so a block of rows read column by column reads runs of
 /// this many contiguous half-plane values (a tiled transpose).
@@ -596,6 +619,25 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Integer weights are multiplicities: the weighted periodogram of distinct points equals
+    /// the periodogram of the set with each point repeated; control: other weights differ.
+    #[test]
+    fn weighted_periodogram_counts_weights_as_repeated_points() {
+        let pts = white(400, 5);
+        let weights: Vec<f64> = (0..pts.len()).map(|j| (1 + j % 3) as f64).collect();
+        let repeated: Vec<DVec2> =
+            pts.iter().zip(&weights).flat_map(|(p, w)| std::iter::repeat_n(*p, *w as usize)).collect();
+        let kmax = 17;
+        let reference = periodogram(&[&repeated], kmax, Method::Exact);
+        let weighted = weighted_periodogram(&pts, &weights, kmax);
+        assert_eq!((weighted.n, weighted.realizations), (reference.n, 1));
+        let (abs, _) = deviation(&weighted, &reference);
+        assert!(abs < 1e-5, "weighted vs repeated: {abs}");
+        let unit = weighted_periodogram(&pts, &vec![1.0; pts.len()], kmax);
+        let (abs, _) = deviation(&unit, &reference);
+        assert!(abs > 0.1, "unit weights must differ from the repeated set: {abs}");
     }
 
     /// Max |P_fast − P_exact| over the disk, absolute and relative to P_exact.
