@@ -126,7 +126,8 @@ pub struct BakeParams {
     /// Bragg peaks on their reciprocal vectors (at 10⁶ uniform points, amplitudes up to 0.07
     /// with the parents' and 0.05 with the grandparents', measured on the default tiling),
     /// each too weak in a detection square to be found, but coherent over every window.
-    /// Every reciprocal vector between 0.5 and 3 √n is measured.
+    /// Every reciprocal vector between 0.5 and 3 √n is measured, weighted by the rows' shares
+    /// of the whole tiling, in the column and halfway to the column below.
     /// At most [`MAX_LATTICE_GENERATIONS`]; needs `peak_check_every` > 0 (refused otherwise).
     pub lattice_generations: u32,
     /// Root seed of the window's tiling.
@@ -404,6 +405,7 @@ pub fn bake_columns(
     let total = work_of(columns, params);
     let mut done = 0;
     let starts = initial_offsets(library, design);
+    let row_shares = design.row_frequencies(library);
     let forces = Forces::new(objective)?;
     // Columns with the same window size share one window (built when first needed).
     let mut window: Option<(usize, Window)> = None;
@@ -424,10 +426,26 @@ pub fn bake_columns(
         let reach = MAX_MOVE_STEPS * quantum(library, column);
         let space = (&column_starts[..], reach);
         let per_iteration = (column * parents) as u64;
-        optimize_column(window, column, &forces, params, &mut column_offsets, space, cancel, || {
-            done += per_iteration;
-            progress(&Progress { column, done, total });
-        })?;
+        let slot_shares: Vec<f64> = (0..rows * column).map(|s| row_shares[s / column]).collect();
+        // The column below as it stands now (re-baked first when in `columns`: ascending order).
+        let below = column - 1;
+        let lower: Vec<DVec2> =
+            (0..rows * below).map(|s| table[(s / below) * per_row + entry(below, s % below)]).collect();
+        let lattice = LatticeInputs { slot_shares: &slot_shares, lower: (below > 0).then_some(&lower[..]) };
+        optimize_column(
+            window,
+            column,
+            &forces,
+            params,
+            lattice,
+            &mut column_offsets,
+            space,
+            cancel,
+            || {
+                done += per_iteration;
+                progress(&Progress { column, done, total });
+            },
+        )?;
         for (s, v) in column_offsets.into_iter().enumerate() {
             table[(s / column) * per_row + entry(column, s % column)] = v;
         }
@@ -563,6 +581,18 @@ impl Forces {
     }
 }
 
+/// What the lattice guard of one column needs beside the window.
+#[derive(Clone, Copy)]
+struct LatticeInputs<'a> {
+    /// Per slot of the column (rows × column, row-major): the share of the tiling's parents
+    /// that read its row (the guard's weights).
+    slot_shares: &'a [f64],
+    /// The offsets of the column below (rows × (column − 1)), None for column 1: the guard
+    /// also watches the samples halfway between the two columns, where the sampler
+    /// interpolates ([`crate::sampling::between_columns`]).
+    lower: Option<&'a [DVec2]>,
+}
+
 /// Tied descent of one column's offsets (`offsets`: rows × column, row-major), each kept
 /// within `space.1` per axis of its start `space.0[slot]` (the stored range).
 #[allow(clippy::too_many_arguments)]
@@ -571,6 +601,7 @@ fn optimize_column(
     column: usize,
     forces_of: &Forces,
     params: &BakeParams,
+    lattice: LatticeInputs,
     offsets: &mut [DVec2],
     (starts, reach): (&[DVec2], f64),
     cancel: &AtomicBool,
@@ -611,6 +642,16 @@ fn optimize_column(
     }
     // Built from the first iteration's points (the classes do not change with the offsets).
     let mut lattice_guard: Option<LatticeGuard> = None;
+    // Halfway to the column below: ranks < column − 1 at the mean of the two columns' offsets
+    // (half of a move of this column's entry moves them), the last rank as in this column but
+    // emitted by half the parents (half its share).
+    let halfway = lattice.lower.filter(|_| !watched.is_empty());
+    let mut halfway_guard: Option<LatticeGuard> = None;
+    let halfway_shares: Vec<f64> = (0..offsets.len())
+        .map(|s| lattice.slot_shares[s] * if s % column == column - 1 { 0.5 } else { 1.0 })
+        .collect();
+    let mut halfway_points = vec![DVec2::ZERO; if halfway.is_some() { n } else { 0 }];
+    let mut halfway_moves = vec![DVec2::ZERO; offsets.len()];
     let mut guard_moves = vec![DVec2::ZERO; offsets.len()];
     let slot_of = |i: usize| window.row(i / column) * column + i % column;
     for t in 0..params.iterations {
@@ -634,8 +675,32 @@ fn optimize_column(
         }
         if !watched.is_empty() {
             lattice_guard
-                .get_or_insert_with(|| LatticeGuard::new(&watched, &points, &mask, slot_of))
+                .get_or_insert_with(|| {
+                    LatticeGuard::new(&watched, &points, &mask, slot_of, Some(lattice.slot_shares))
+                })
                 .suppress(&points, &mut guard_moves, check);
+        }
+        if let Some(lower) = halfway {
+            let below = column - 1;
+            for p in 0..parents {
+                let row = window.row(p);
+                for i in 0..column {
+                    let own = offsets[row * column + i];
+                    let offset = if i < below { 0.5 * (own + lower[row * below + i]) } else { own };
+                    halfway_points[p * column + i] =
+                        (window.child(p, i) + offset - lo) * scale + DVec2::splat(0.1);
+                }
+            }
+            halfway_moves.fill(DVec2::ZERO);
+            halfway_guard
+                .get_or_insert_with(|| {
+                    LatticeGuard::new(&watched, &halfway_points, &mask, slot_of, Some(&halfway_shares))
+                })
+                .suppress(&halfway_points, &mut halfway_moves, check);
+            // The entry move that makes the halfway points move as the guard asks.
+            for (s, (g, h)) in guard_moves.iter_mut().zip(&halfway_moves).enumerate() {
+                *g += if s % column < below { 2.0 * *h } else { *h };
+            }
         }
         forces_of.compute(&mut grid, &points, spacing, &mask, &mut forces);
         sum.fill(DVec2::ZERO);

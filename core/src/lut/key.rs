@@ -46,7 +46,7 @@
 //! iterations has P_low 0.0084 and radial peak 2.73 at f/√N = 1.08.
 
 use crate::sampling::ParentKey;
-use crate::tiling::RuleLibrary;
+use crate::tiling::{RuleLibrary, stationary_frequencies};
 
 /// How a parent tile is keyed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -122,6 +122,24 @@ impl KeyDesign {
         let child = library.rule(parent.shape).children()[rank].shape;
         let lambda = library.subdivision().lambda() as usize;
         self.row(ParentKey { shape: child, rank: rank as u32, parent_shape: parent.shape }, lambda)
+    }
+
+    /// The share of the tiling's parents that read each row, in the limit of a large region
+    /// (sums to 1): every grandparent of shape g has one parent of each rank j, of the shape
+    /// of its rule's child j, so row(shape, j, g) gets the stationary frequency of g
+    /// ([`crate::tiling::stationary_frequencies`]) divided by λ. Rows no tiling reads get 0.
+    pub fn row_frequencies(self, library: &RuleLibrary) -> Vec<f64> {
+        let rules = library.rules();
+        let lambda = library.subdivision().lambda() as usize;
+        let shape_frequency = stationary_frequencies(rules.len(), lambda, |s| rules[s].children());
+        let mut rows = vec![0.0; self.rows(rules.len(), lambda)];
+        for (g, f) in rules.iter().zip(&shape_frequency) {
+            for (j, c) in g.children().iter().enumerate() {
+                let key = ParentKey { shape: c.shape, rank: j as u32, parent_shape: g.shape() };
+                rows[self.row(key, lambda)] += f / lambda as f64;
+            }
+        }
+        rows
     }
 
     /// A representative parent of every row: `keys()[row(k)] == k`'s row. For

@@ -109,9 +109,9 @@ pub struct LatticeGuard {
     representative: Vec<usize>,
     /// Per class: the slot (table entry) its points move with.
     slot: Vec<usize>,
-    /// Per class: its number of counted points.
+    /// Per class: its weight, its number of counted points unless `slot_weights` said otherwise.
     weight: Vec<f64>,
-    /// Σ weight: the number of counted points, n.
+    /// Σ weight: the number of counted points, n (0 if no weight is positive).
     total: f64,
     /// Σ weight².
     total_sq: f64,
@@ -122,11 +122,20 @@ impl LatticeGuard {
     /// counted (`mask`) `points`, point i moving with table entry `slot_of(i)`. The classes
     /// are taken from these positions: the guard assumes every later position set moves each
     /// slot's points by one common offset, as a table does.
+    ///
+    /// `slot_weights`: None weighs every point by 1 (the spectrum of these points). Some(w)
+    /// gives slot s the total weight w[s] instead, shared by its classes in proportion to
+    /// their points, all scaled to sum to the number of counted points: the spectrum of a
+    /// region in which the slots occur in proportion to w (a bake passes the rows' shares of
+    /// the whole tiling, [`super::KeyDesign::row_frequencies`], so that the peaks pushed down
+    /// are those of any large region, not of the window's own row counts, which a few
+    /// hundred reciprocal vectors can be fitted to).
     pub fn new(
         lattices: &[WatchedLattice],
         points: &[DVec2],
         mask: &[bool],
         slot_of: impl Fn(usize) -> usize,
+        slot_weights: Option<&[f64]>,
     ) -> LatticeGuard {
         let watches: Vec<Watch> = lattices
             .iter()
@@ -157,6 +166,19 @@ impl LatticeGuard {
                 guard.weight.len() - 1
             });
             guard.weight[class] += 1.0;
+        }
+        let counted: f64 = guard.weight.iter().sum();
+        if let Some(slot_weights) = slot_weights {
+            let mut in_slot: HashMap<usize, f64> = HashMap::new();
+            for (&slot, &w) in guard.slot.iter().zip(&guard.weight) {
+                *in_slot.entry(slot).or_default() += w;
+            }
+            for (w, slot) in guard.weight.iter_mut().zip(&guard.slot) {
+                *w *= slot_weights.get(*slot).copied().unwrap_or(0.0) / in_slot[slot];
+            }
+            let sum: f64 = guard.weight.iter().sum();
+            let scale = if sum > 0.0 && sum.is_finite() { counted / sum } else { 0.0 };
+            guard.weight.iter_mut().for_each(|w| *w *= scale);
         }
         guard.total = guard.weight.iter().sum();
         guard.total_sq = guard.weight.iter().map(|w| w * w).sum();
@@ -463,7 +485,7 @@ mod tests {
         assert!(detection.peaks().is_empty(), "detection finds {:?}", detection.peaks());
         let run = |watch: bool| {
             let watched: &[WatchedLattice] = if watch { &[lattice] } else { &[] };
-            let mut guard = LatticeGuard::new(watched, &points, &mask, |i| i);
+            let mut guard = LatticeGuard::new(watched, &points, &mask, |i| i, None);
             let mut p = points.clone();
             let mut found = 0;
             for t in 0..30 {
@@ -512,7 +534,7 @@ mod tests {
         let slot_of = |i: usize| i / 3;
         let root_n = (points.len() as f64 / 0.64).sqrt();
         let lattice = WatchedLattice { basis, k_lo: 0.3 * root_n, k_hi: 3.0 * root_n };
-        let mut guard = LatticeGuard::new(&[lattice], &points, &mask, slot_of);
+        let mut guard = LatticeGuard::new(&[lattice], &points, &mask, slot_of, None);
         assert_eq!(guard.class_count(), base.len());
         let mut moves = vec![DVec2::ZERO; base.len()];
         guard.suppress(&points, &mut moves, true);
@@ -543,7 +565,7 @@ mod tests {
         let error = moves.iter().zip(&reference).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
         assert!(scale > 0.0 && error < 1e-8 * scale, "step error {error} of {scale}");
         // Control: the same points as free points (one class each) give a different step.
-        let mut free = LatticeGuard::new(&[lattice], &points, &mask, |i| i);
+        let mut free = LatticeGuard::new(&[lattice], &points, &mask, |i| i, None);
         let mut free_moves = vec![DVec2::ZERO; points.len()];
         free.suppress(&points, &mut free_moves, true);
         let summed: Vec<DVec2> = free_moves.chunks(3).map(|c| c.iter().sum()).collect();
@@ -576,8 +598,9 @@ mod tests {
             k_lo: 0.0,
             k_hi: 1.0,
         };
-        let classes =
-            |lattices: &[WatchedLattice]| LatticeGuard::new(lattices, &points, &mask, slot_of).class_count();
+        let classes = |lattices: &[WatchedLattice]| {
+            LatticeGuard::new(lattices, &points, &mask, slot_of, None).class_count()
+        };
         assert!(slots.len() > 1000, "{} slots", slots.len());
         assert_eq!(classes(&[watched(1), watched(2), watched(3)]), slots.len());
         let four = classes(&[watched(4)]);

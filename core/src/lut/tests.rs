@@ -602,3 +602,34 @@ fn version_2_files_are_still_read() {
     reseal(&mut past);
     assert!(matches!(decode(lib(), &past), Err(LutFileError::Field { field: "row index", .. })));
 }
+
+/// The rows' shares of the whole tiling match their parents' counts in a large window, within
+/// the multinomial noise of that many parents; control: uniform shares are far off. And the
+/// finer key's shares, summed over the rows of one parent shape, are the coarse key's (the
+/// grandparents' shapes are as frequent as the parents').
+#[test]
+fn row_frequencies_match_the_rows_of_a_large_window() {
+    let shares = KeyDesign::Shape.row_frequencies(lib());
+    assert!((shares.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    let window =
+        super::window::Window::build(lib(), KeyDesign::Shape, 40_000, DVec2::splat(0.5), 7, 0.0).unwrap();
+    let mut counts = vec![0.0; shares.len()];
+    for p in 0..window.len() {
+        counts[window.row(p)] += 1.0;
+    }
+    let n = window.len() as f64;
+    let l1 = |f: &[f64]| counts.iter().zip(f).map(|(c, f)| (c / n - f).abs()).sum::<f64>();
+    // E|c/n − f| ≈ √(2f(1 − f)/(πn)) per row for independent draws.
+    let noise: f64 = shares.iter().map(|f| (2.0 * f * (1.0 - f) / (std::f64::consts::PI * n)).sqrt()).sum();
+    let uniform = vec![1.0 / shares.len() as f64; shares.len()];
+    let (fit, off) = (l1(&shares), l1(&uniform));
+    assert!(fit < 1.5 * noise, "L1 {fit} against noise {noise}");
+    assert!(off > 2.0 * fit, "uniform {off} against {fit}");
+    let fine = KeyDesign::Position.row_frequencies(lib());
+    let mut summed = vec![0.0; shares.len()];
+    for (key, f) in KeyDesign::Position.parents(lib()).iter().zip(&fine) {
+        summed[key.shape.index()] += f;
+    }
+    let gap = summed.iter().zip(&shares).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(gap < 1e-9, "position shares summed per parent shape differ by {gap}");
+}

@@ -62,7 +62,7 @@ pub use polyhex::{
 pub use ranks::{RankParams, RankScore, RankSpread, random_ranks, rank_children, rank_spread};
 pub use rules::{
     Balance, Child, Rule, RuleDefect, RuleError, RuleLibrary, RuleParams, RulesReport, SelectionParams, Tile,
-    partition_defect,
+    partition_defect, stationary_frequencies,
 };
 pub use shipped::{LibraryKey, library, shipped_keys};
 pub use traverse::{
