@@ -1,5 +1,5 @@
 //! Key designs of an offset table: what part of a parent tile's context selects its row
-//! (ALGORITHM.md §5 [choice]).
+//! (ALGORITHM.md §5 "choice").
 //!
 //! A row holds the offsets of the parent's children in every rank-range column. The finer
 //! the key, the better the offsets can fit a child's actual neighbourhood, and the larger the

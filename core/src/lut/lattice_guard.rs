@@ -124,7 +124,7 @@ impl LatticeGuard {
     /// slot's points by one common offset, as a table does.
     ///
     /// `slot_weights`: None weighs every point by 1 (the spectrum of these points). Some(w)
-    /// gives slot s the total weight w[s] instead, shared by its classes in proportion to
+    /// gives slot s the total weight `w[s]` instead, shared by its classes in proportion to
     /// their points, all scaled to sum to the number of counted points: the spectrum of a
     /// region in which the slots occur in proportion to w (a bake passes the rows' shares of
     /// the whole tiling, [`super::KeyDesign::row_frequencies`], so that the peaks pushed down

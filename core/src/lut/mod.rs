@@ -3,9 +3,9 @@
 //!
 //! - [`key`]: key designs, what selects a table row.
 //! - [`table`]: [`OffsetLut`], the in-memory table (an [`crate::sampling::OffsetTable`]).
-//! - [`file`]: the versioned, checksummed table file.
+//! - [`file`](mod@file): the versioned, checksummed table file.
 //! - [`window`]: patches of the tiling the bake optimizes.
-//! - [`bake`]: the tied-parameter optimization that fills a table.
+//! - [`bake`](mod@bake): the tied-parameter optimization that fills a table.
 //! - [`peaks`]: keeping a bake from crystallizing (spurious spectral peaks).
 //! - [`lattice_guard`]: keeping a bake's points off the tiling's own hex lattices.
 //! - [`eval`]: measuring a table in uniform windows of the sampler.

@@ -84,7 +84,7 @@ impl PeakGuard {
     }
 
     /// Records the periodogram peaks above [`DETECT_POWER`] of the counted points (`mask`)
-    /// inside a square around their centroid holding about [`DETECT_POINTS`] of them.
+    /// inside a square around their centroid holding about `DETECT_POINTS` (16 384) of them.
     pub fn detect(&mut self, points: &[DVec2], mask: &[bool]) {
         let counted: Vec<DVec2> = points.iter().zip(mask).filter(|(_, m)| **m).map(|(p, _)| *p).collect();
         if counted.len() < 64 {

@@ -142,7 +142,7 @@ impl OffsetLut {
     }
 
     /// The table of `library` from offsets in child-level lattice units (rounded to
-    /// [`QUANTUM`]). Errors: a wrong length, a non-finite or too large offset.
+    /// `QUANTUM`). Errors: a wrong length, a non-finite or too large offset.
     pub fn from_offsets(
         library: &RuleLibrary,
         design: KeyDesign,

@@ -49,7 +49,7 @@ const GL8: [(f64, f64); 4] = [
 ];
 
 /// The Bessel function of the first kind of order 0, J0(x), for any finite x (absolute error
-/// ≲ 10⁻¹⁰; see [`J0_SERIES_MAX`]).
+/// ≲ 10⁻¹⁰; see `J0_SERIES_MAX`).
 pub fn bessel_j0(x: f64) -> f64 {
     let x = x.abs();
     if x <= J0_SERIES_MAX {

@@ -59,7 +59,7 @@ pub fn peaks_above(sets: &[&[DVec2]], threshold: f64, k_lo: f64, k_hi: f64) -> V
 /// The Hann-tapered amplitude √(mean |F|²)/Σw on the grid k = m/2, |m| ≤ 2·k_hi (both half
 /// planes through |F(−k)| = |F(k)|), for maxima, peak lists and 2D plots.
 ///
-/// Invariants: `half` holds the half plane my ≥ 0 ([`periodogram::half_index`] layout, side
+/// Invariants: `half` holds the half plane my ≥ 0 (the `half_index` layout of the periodogram module, side
 /// `kmax`); values outside the disk |m| ≤ `r_hi` are not meaningful and read as `None`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AmplitudeMap {
