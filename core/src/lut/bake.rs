@@ -405,7 +405,8 @@ pub fn bake_columns(
     let total = work_of(columns, params);
     let mut done = 0;
     let starts = initial_offsets(library, design);
-    let row_shares = design.row_frequencies(library);
+    // The lattice guard's weights, only when it is on.
+    let row_shares = (params.lattice_generations > 0).then(|| design.row_frequencies(library));
     let forces = Forces::new(objective)?;
     // Columns with the same window size share one window (built when first needed).
     let mut window: Option<(usize, Window)> = None;
@@ -426,12 +427,18 @@ pub fn bake_columns(
         let reach = MAX_MOVE_STEPS * quantum(library, column);
         let space = (&column_starts[..], reach);
         let per_iteration = (column * parents) as u64;
-        let slot_shares: Vec<f64> = (0..rows * column).map(|s| row_shares[s / column]).collect();
         // The column below as it stands now (re-baked first when in `columns`: ascending order).
         let below = column - 1;
-        let lower: Vec<DVec2> =
-            (0..rows * below).map(|s| table[(s / below) * per_row + entry(below, s % below)]).collect();
-        let lattice = LatticeInputs { slot_shares: &slot_shares, lower: (below > 0).then_some(&lower[..]) };
+        let (slot_shares, lower): (Vec<f64>, Vec<DVec2>) = match &row_shares {
+            Some(shares) => (
+                (0..rows * column).map(|s| shares[s / column]).collect(),
+                (0..rows * below).map(|s| table[(s / below) * per_row + entry(below, s % below)]).collect(),
+            ),
+            None => (Vec::new(), Vec::new()),
+        };
+        let lattice = row_shares
+            .is_some()
+            .then(|| LatticeInputs { slot_shares: &slot_shares, lower: (below > 0).then_some(&lower[..]) });
         optimize_column(
             window,
             column,
@@ -594,14 +601,15 @@ struct LatticeInputs<'a> {
 }
 
 /// Tied descent of one column's offsets (`offsets`: rows × column, row-major), each kept
-/// within `space.1` per axis of its start `space.0[slot]` (the stored range).
+/// within `space.1` per axis of its start `space.0[slot]` (the stored range). `lattice`:
+/// Some exactly when `params.lattice_generations` > 0.
 #[allow(clippy::too_many_arguments)]
 fn optimize_column(
     window: &Window,
     column: usize,
     forces_of: &Forces,
     params: &BakeParams,
-    lattice: LatticeInputs,
+    lattice: Option<LatticeInputs>,
     offsets: &mut [DVec2],
     (starts, reach): (&[DVec2], f64),
     cancel: &AtomicBool,
@@ -631,27 +639,35 @@ fn optimize_column(
     let mut guard = PeakGuard::new();
     // The reciprocal lattice of the hexes `lattice_generations` levels up contains those of
     // every level below it (their lattices contain its lattice), so watching it watches all.
-    let mut watched = Vec::new();
-    if params.lattice_generations > 0 {
-        let [a1, a2] = window.hex_lattice(params.lattice_generations).map_err(TraverseError::from)?;
-        watched.push(WatchedLattice {
-            basis: [a1 * scale, a2 * scale],
-            k_lo: LATTICE_K_LO_OVER_SQRT_N / spacing,
-            k_hi: LATTICE_K_HI_OVER_SQRT_N / spacing,
-        });
-    }
+    let watched = match lattice {
+        Some(_) => {
+            let [a1, a2] = window.hex_lattice(params.lattice_generations).map_err(TraverseError::from)?;
+            Some(WatchedLattice {
+                basis: [a1 * scale, a2 * scale],
+                k_lo: LATTICE_K_LO_OVER_SQRT_N / spacing,
+                k_hi: LATTICE_K_HI_OVER_SQRT_N / spacing,
+            })
+        }
+        None => None,
+    };
     // Built from the first iteration's points (the classes do not change with the offsets).
     let mut lattice_guard: Option<LatticeGuard> = None;
     // Halfway to the column below: ranks < column − 1 at the mean of the two columns' offsets
     // (half of a move of this column's entry moves them), the last rank as in this column but
     // emitted by half the parents (half its share).
-    let halfway = lattice.lower.filter(|_| !watched.is_empty());
+    let halfway = lattice.and_then(|l| l.lower.map(|lower| (l.slot_shares, lower)));
     let mut halfway_guard: Option<LatticeGuard> = None;
-    let halfway_shares: Vec<f64> = (0..offsets.len())
-        .map(|s| lattice.slot_shares[s] * if s % column == column - 1 { 0.5 } else { 1.0 })
+    let halfway_shares: Vec<f64> = halfway
+        .iter()
+        .flat_map(|(shares, _)| {
+            shares.iter().enumerate().map(|(s, f)| f * if s % column == column - 1 { 0.5 } else { 1.0 })
+        })
         .collect();
     let mut halfway_points = vec![DVec2::ZERO; if halfway.is_some() { n } else { 0 }];
-    let mut halfway_moves = vec![DVec2::ZERO; offsets.len()];
+    let mut halfway_moves = vec![DVec2::ZERO; if halfway.is_some() { offsets.len() } else { 0 }];
+    // Window units → the torus.
+    let to_torus =
+        |p: usize, i: usize, offset: DVec2| (window.child(p, i) + offset - lo) * scale + DVec2::splat(0.1);
     let mut guard_moves = vec![DVec2::ZERO; offsets.len()];
     let slot_of = |i: usize| window.row(i / column) * column + i % column;
     for t in 0..params.iterations {
@@ -661,8 +677,7 @@ fn optimize_column(
         for p in 0..parents {
             let row = window.row(p);
             for i in 0..column {
-                points[p * column + i] =
-                    (window.child(p, i) + offsets[row * column + i] - lo) * scale + DVec2::splat(0.1);
+                points[p * column + i] = to_torus(p, i, offsets[row * column + i]);
             }
         }
         let check = params.peak_check_every > 0 && t % params.peak_check_every == 0;
@@ -673,28 +688,34 @@ fn optimize_column(
         if params.peak_check_every > 0 {
             guard.suppress(&points, &mask, slot_of, &mut guard_moves, check);
         }
-        if !watched.is_empty() {
+        if let (Some(watched), Some(lattice)) = (&watched, lattice) {
             lattice_guard
                 .get_or_insert_with(|| {
-                    LatticeGuard::new(&watched, &points, &mask, slot_of, Some(lattice.slot_shares))
+                    LatticeGuard::new(
+                        std::slice::from_ref(watched),
+                        &points,
+                        &mask,
+                        slot_of,
+                        Some(lattice.slot_shares),
+                    )
                 })
                 .suppress(&points, &mut guard_moves, check);
         }
-        if let Some(lower) = halfway {
+        if let (Some(watched), Some((_, lower))) = (&watched, halfway) {
             let below = column - 1;
             for p in 0..parents {
                 let row = window.row(p);
                 for i in 0..column {
                     let own = offsets[row * column + i];
                     let offset = if i < below { 0.5 * (own + lower[row * below + i]) } else { own };
-                    halfway_points[p * column + i] =
-                        (window.child(p, i) + offset - lo) * scale + DVec2::splat(0.1);
+                    halfway_points[p * column + i] = to_torus(p, i, offset);
                 }
             }
             halfway_moves.fill(DVec2::ZERO);
             halfway_guard
                 .get_or_insert_with(|| {
-                    LatticeGuard::new(&watched, &halfway_points, &mask, slot_of, Some(&halfway_shares))
+                    let watched = std::slice::from_ref(watched);
+                    LatticeGuard::new(watched, &halfway_points, &mask, slot_of, Some(&halfway_shares))
                 })
                 .suppress(&halfway_points, &mut halfway_moves, check);
             // The entry move that makes the halfway points move as the guard asks.

@@ -46,13 +46,10 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use super::peaks::TARGET_POWER;
+use super::peaks::{DAMPING, TARGET_POWER};
 use crate::DVec2;
-use crate::optimize::torus_grid::wrap_point;
+use crate::optimize::torus_grid::{wrap_point, wrap_unit};
 use crate::spectrum::weighted_periodogram;
-
-/// Fraction of the first-order (Polyak) step taken per iteration (as the peak guard's).
-const DAMPING: f64 = 0.5;
 
 /// Classes per block of the sums (fixed, so the sums are the same for any thread count).
 const BLOCK: usize = 256;
@@ -145,7 +142,7 @@ impl LatticeGuard {
             })
             .collect();
         let congruence =
-            |t: f64| ((t - t.floor()) * CONGRUENCE_STEPS).round().rem_euclid(CONGRUENCE_STEPS) as u64;
+            |t: f64| (wrap_unit(t) * CONGRUENCE_STEPS).round().rem_euclid(CONGRUENCE_STEPS) as u64;
         let mut index: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
         let mut guard = LatticeGuard {
             watches,

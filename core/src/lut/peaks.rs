@@ -39,8 +39,8 @@ pub const DETECT_POWER: f64 = 60.0;
 /// Power a recorded peak is brought down to: the top of a blue-noise radial spectrum.
 pub const TARGET_POWER: f64 = 4.0;
 
-/// Fraction of the first-order (Polyak) step taken per iteration.
-const DAMPING: f64 = 0.5;
+/// Fraction of the first-order (Polyak) step taken per iteration (also the lattice guard's).
+pub(super) const DAMPING: f64 = 0.5;
 
 /// Points per partial sum of S(k) (fixed, so the sum is the same for any thread count).
 const SUM_CHUNK: usize = 4096;
