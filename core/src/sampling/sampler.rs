@@ -909,19 +909,33 @@ impl<'a> Sampler<'a> {
                 // with their density and column, then their offsets in one table call.
                 let reach = e.bound * per_unit;
                 let mut n = 0;
-                for j in 0..self.lambda {
-                    if j as f64 + u >= reach {
-                        break;
-                    }
-                    let f = child_f(j);
+                if let Some(f) = ctx.uniform_child {
+                    // Every child reads the same f, so the ones that pass are the ranks
+                    // 0 … n − 1 (j + u below both the bound and ρ), all at one column: one
+                    // batch, as the other thresholds read.
                     let rho = f * per_unit;
-                    if (j as f64) + u < rho {
-                        picks[n] = (j as u32, rho.clamp(1.0, lambda));
+                    let (limit, column) = (reach.min(rho), rho.clamp(1.0, lambda));
+                    while n < self.lambda && (n as f64) + u < limit {
+                        picks[n] = (n as u32, column);
                         values[n] = f;
                         n += 1;
                     }
+                    ctx.offsets.offsets_at(key, column, &mut offsets[..n]);
+                } else {
+                    for j in 0..self.lambda {
+                        if j as f64 + u >= reach {
+                            break;
+                        }
+                        let f = child_f(j);
+                        let rho = f * per_unit;
+                        if (j as f64) + u < rho {
+                            picks[n] = (j as u32, rho.clamp(1.0, lambda));
+                            values[n] = f;
+                            n += 1;
+                        }
+                    }
+                    ctx.offsets.offsets_each(key, &picks[..n], &mut offsets[..n]);
                 }
-                ctx.offsets.offsets_each(key, &picks[..n], &mut offsets[..n]);
                 for ((&(j, _), &offset), &f) in picks[..n].iter().zip(&offsets[..n]).zip(&values[..n]) {
                     emit_one(j as usize, offset, f);
                 }
