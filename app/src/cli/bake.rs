@@ -88,6 +88,16 @@ pub struct Args {
     /// README.
     #[arg(long, value_name = "GENERATIONS", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=3))]
     lattice_guard: u32,
+    /// Also optimize each column c for K fractional rank ranges between c − 1 and c (at
+    /// c − 1 + k/(K + 1)), where the sampler interpolates the two columns' offsets and
+    /// dithers the last rank: 0, the default, optimizes the integer ranges only. About
+    /// 1 + K times the work per column; see README.
+    #[arg(long, value_name = "K", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=7))]
+    between: u32,
+    /// The --between ranges' total weight against the integer range's 1: smaller keeps more
+    /// of the integer ranges' quality, larger favours the ranges between them.
+    #[arg(long, value_name = "W", default_value_t = 1.0)]
+    between_weight: f64,
     #[command(flatten)]
     tiling: TilingArgs,
     /// Print the summary as one JSON object (keys file, bytes, rows, key, target, seconds,
@@ -120,6 +130,8 @@ pub fn run(args: &Args) -> Result<()> {
         params.iterations = iterations;
     }
     params.lattice_generations = args.lattice_guard;
+    params.between = args.between;
+    params.between_weight = args.between_weight;
     let lib = args.tiling.library()?;
     let base = match (&args.from, &args.columns) {
         (Some(path), Some(list)) => {

@@ -28,6 +28,7 @@ use super::window::Window;
 use crate::DVec2;
 use crate::optimize::gbn::KERNEL_CUTOFF_SIGMAS;
 use crate::optimize::{GbnParams, PairForces, PcfMatchError, Target, TorusGrid, gbn_forces};
+use crate::sampling::{between_columns, dither};
 use crate::tiling::RuleLibrary;
 use crate::tiling::traverse::TraverseError;
 
@@ -130,6 +131,18 @@ pub struct BakeParams {
     /// of the whole tiling, in the column and halfway to the column below.
     /// At most [`MAX_LATTICE_GENERATIONS`]; needs `peak_check_every` > 0 (refused otherwise).
     pub lattice_generations: u32,
+    /// Fractional rank ranges c − 1 + k/(K + 1), k = 1 … K, optimized with column c besides
+    /// c itself (K = `between`; 0: column c alone). At those ranges the sampler emits ranks
+    /// below c − 1 at offsets interpolated between the two columns and rank c − 1 for the
+    /// parents whose dither is below the fraction, a configuration neither column's own
+    /// descent sees (shipped `blue` at 10⁵ uniform points, rank range 1.5: P_low 0.136, against
+    /// 0.002 at 1 and 2). Each configuration's forces reach the entries by the chain rule
+    /// (the interpolation weight), weighted `between_weight`/K each against 1 for the integer
+    /// range, and a slot's move is the weighted mean. At most [`MAX_BETWEEN`].
+    pub between: u32,
+    /// The fractional ranges' total weight against the integer range's 1 (with `between` >
+    /// 0): 1 weighs the two alike, smaller keeps more of the integer range's quality.
+    pub between_weight: f64,
     /// Root seed of the window's tiling.
     pub seed: u64,
 }
@@ -145,6 +158,8 @@ impl BakeParams {
             min_count: 1,
             peak_check_every: 10,
             lattice_generations: 0,
+            between: 0,
+            between_weight: 1.0,
             seed,
         }
     }
@@ -159,8 +174,8 @@ impl BakeParams {
         self.parents.max(self.min_points.div_ceil(column.max(1)))
     }
 
-    /// One line for the file's metadata (`lattice_generations` only when not 0, so files
-    /// baked before it existed keep their bytes).
+    /// One line for the file's metadata (`lattice_generations` and `between` only when not
+    /// 0, so files baked before they existed keep their bytes).
     pub fn describe(&self) -> String {
         let mut line = format!(
             "parents={} min_points={} iterations={} margin={} min_count={} peak_check_every={}",
@@ -174,6 +189,9 @@ impl BakeParams {
         if self.lattice_generations > 0 {
             line.push_str(&format!(" lattice_generations={}", self.lattice_generations));
         }
+        if self.between > 0 {
+            line.push_str(&format!(" between={} between_weight={}", self.between, self.between_weight));
+        }
         line
     }
 }
@@ -185,6 +203,9 @@ const LATTICE_K_LO_OVER_SQRT_N: f64 = 0.5;
 
 /// See [`LATTICE_K_LO_OVER_SQRT_N`].
 const LATTICE_K_HI_OVER_SQRT_N: f64 = 3.0;
+
+/// Most fractional rank ranges per column ([`BakeParams::between`]).
+const MAX_BETWEEN: u32 = 7;
 
 /// Most hex lattices watched ([`BakeParams::lattice_generations`]): the parents', the
 /// grandparents' and the great-grandparents', the generations whose classes are the position
@@ -377,7 +398,15 @@ const COARSE_MIN_PARENTS: usize = 4_000;
 
 /// Point-iterations of a bake of `columns` (r points per parent in column r).
 fn work_of(columns: &[usize], params: &BakeParams) -> u64 {
-    columns.iter().map(|&r| (r * params.parents_for(r) * params.iterations) as u64).sum()
+    columns.iter().map(|&r| work_per_iteration(r, params) * params.iterations as u64).sum()
+}
+
+/// Points one descent step of column `column` moves: the column's, and for column ≥ 2 those
+/// of its [`BakeParams::between`] fractional ranges (c − 1 + f points per parent, f averaging
+/// ½).
+fn work_per_iteration(column: usize, params: &BakeParams) -> u64 {
+    let between = if column > 1 { params.between as usize * (2 * column - 1) } else { 0 };
+    ((2 * column + between) * params.parents_for(column) / 2) as u64
 }
 
 /// [`bake`] of the given `columns` only (each in 1 … λ − 1, once), starting from `table` (offsets
@@ -426,25 +455,27 @@ pub fn bake_columns(
         let column_starts: Vec<DVec2> = (0..rows * column).map(|s| starts[slot(s)]).collect();
         let reach = MAX_MOVE_STEPS * quantum(library, column);
         let space = (&column_starts[..], reach);
-        let per_iteration = (column * parents) as u64;
-        // The column below as it stands now (re-baked first when in `columns`: ascending order).
+        let per_iteration = work_per_iteration(column, params);
+        // The column below as it stands now (re-baked first when in `columns`: ascending
+        // order), when the lattice guard or the fractional ranges read it.
         let below = column - 1;
-        let (slot_shares, lower): (Vec<f64>, Vec<DVec2>) = match &row_shares {
-            Some(shares) => (
-                (0..rows * column).map(|s| shares[s / column]).collect(),
-                (0..rows * below).map(|s| table[(s / below) * per_row + entry(below, s % below)]).collect(),
-            ),
-            None => (Vec::new(), Vec::new()),
+        let needs_lower = below > 0 && (row_shares.is_some() || params.between > 0);
+        let lower: Vec<DVec2> = if needs_lower {
+            (0..rows * below).map(|s| table[(s / below) * per_row + entry(below, s % below)]).collect()
+        } else {
+            Vec::new()
         };
-        let lattice = row_shares
-            .is_some()
-            .then(|| LatticeInputs { slot_shares: &slot_shares, lower: (below > 0).then_some(&lower[..]) });
+        let slot_shares: Vec<f64> = match &row_shares {
+            Some(shares) => (0..rows * column).map(|s| shares[s / column]).collect(),
+            None => Vec::new(),
+        };
         optimize_column(
             window,
             column,
             &forces,
             params,
-            lattice,
+            row_shares.is_some().then_some(&slot_shares[..]),
+            needs_lower.then_some(&lower[..]),
             &mut column_offsets,
             space,
             cancel,
@@ -505,6 +536,12 @@ fn check(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
             f64::from(params.lattice_generations),
             "0 when the peak guard is off",
         );
+    }
+    if params.between > MAX_BETWEEN {
+        return bad("between", f64::from(params.between), "0 to 7");
+    }
+    if !(params.between_weight.is_finite() && params.between_weight > 0.0 && params.between_weight <= 16.0) {
+        return bad("between_weight", params.between_weight, "in (0, 16]");
     }
     match objective {
         Objective::Gbn { sigma_factor, step, final_step_ratio } => {
@@ -588,28 +625,47 @@ impl Forces {
     }
 }
 
-/// What the lattice guard of one column needs beside the window.
-#[derive(Clone, Copy)]
-struct LatticeInputs<'a> {
-    /// Per slot of the column (rows × column, row-major): the share of the tiling's parents
-    /// that read its row (the guard's weights).
-    slot_shares: &'a [f64],
-    /// The offsets of the column below (rows × (column − 1)), None for column 1: the guard
-    /// also watches the samples halfway between the two columns, where the sampler
-    /// interpolates ([`crate::sampling::between_columns`]).
-    lower: Option<&'a [DVec2]>,
+/// The children of parent `p` of `window` that the sampler emits for a uniform density at the
+/// fractional rank range `rho` ∈ (`column` − 1, `column`), in rank order: child i iff
+/// i + u < ρ, u the parent's [`dither`] (ALGORITHM.md §7), at its offset by
+/// [`between_columns`] from the column below (`lower`, rows × (column − 1)) and this one
+/// (`own`, rows × column). `emit(i, offset, weight)` gets each with the weight of its entry
+/// in `own` in its offset (∂offset/∂own: the interpolation fraction, or 1).
+pub(super) fn fractional_children(
+    window: &Window,
+    p: usize,
+    column: usize,
+    rho: f64,
+    (lower, own): (&[DVec2], &[DVec2]),
+    mut emit: impl FnMut(usize, DVec2, f64),
+) {
+    let (row, below) = (window.row(p), column - 1);
+    let u = dither(window.rank(p), window.lambda());
+    let frac = rho - below as f64;
+    for i in (0..column).take_while(|&i| i as f64 + u < rho) {
+        let offset = between_columns(rho, i as u32, |c| {
+            if c as usize == column { own[row * column + i] } else { lower[row * below + i] }
+        });
+        emit(i, offset, if i < below { frac } else { 1.0 });
+    }
 }
 
 /// Tied descent of one column's offsets (`offsets`: rows × column, row-major), each kept
-/// within `space.1` per axis of its start `space.0[slot]` (the stored range). `lattice`:
-/// Some exactly when `params.lattice_generations` > 0.
+/// within `space.1` per axis of its start `space.0[slot]` (the stored range).
+/// `slot_shares`: per slot (rows × column, row-major), the share of the tiling's parents that
+/// read its row (the lattice guard's weights), Some exactly when the guard is on
+/// (`params.lattice_generations` positive). `lower`: the offsets of the column below (rows × (column − 1)) when the lattice
+/// guard (halfway to it, where the sampler interpolates,
+/// [`crate::sampling::between_columns`]) or [`BakeParams::between`] reads them; None for
+/// column 1.
 #[allow(clippy::too_many_arguments)]
 fn optimize_column(
     window: &Window,
     column: usize,
     forces_of: &Forces,
     params: &BakeParams,
-    lattice: Option<LatticeInputs>,
+    slot_shares: Option<&[f64]>,
+    lower: Option<&[DVec2]>,
     offsets: &mut [DVec2],
     (starts, reach): (&[DVec2], f64),
     cancel: &AtomicBool,
@@ -639,7 +695,7 @@ fn optimize_column(
     let mut guard = PeakGuard::new();
     // The reciprocal lattice of the hexes `lattice_generations` levels up contains those of
     // every level below it (their lattices contain its lattice), so watching it watches all.
-    let watched = match lattice {
+    let watched = match slot_shares {
         Some(_) => {
             let [a1, a2] = window.hex_lattice(params.lattice_generations).map_err(TraverseError::from)?;
             Some(WatchedLattice {
@@ -655,7 +711,7 @@ fn optimize_column(
     // Halfway to the column below: ranks < column − 1 at the mean of the two columns' offsets
     // (half of a move of this column's entry moves them), the last rank as in this column but
     // emitted by half the parents (half its share).
-    let halfway = lattice.and_then(|l| l.lower.map(|lower| (l.slot_shares, lower)));
+    let halfway = slot_shares.zip(lower);
     let mut halfway_guard: Option<LatticeGuard> = None;
     let halfway_shares: Vec<f64> = halfway
         .iter()
@@ -669,6 +725,17 @@ fn optimize_column(
     let to_torus =
         |p: usize, i: usize, offset: DVec2| (window.child(p, i) + offset - lo) * scale + DVec2::splat(0.1);
     let mut guard_moves = vec![DVec2::ZERO; offsets.len()];
+    // The fractional rank ranges below + k/(K + 1) (BakeParams::between), and their scratch:
+    // points, (slot, weight of this column's entry in the point), interior flags, forces.
+    let fractions: Vec<f64> = match lower {
+        Some(_) => (1..=params.between).map(|k| f64::from(k) / f64::from(params.between + 1)).collect(),
+        None => Vec::new(),
+    };
+    // Each fractional range's weight, and the sum of all weights (the integer range's is 1).
+    let each = params.between_weight / fractions.len().max(1) as f64;
+    let weights = if fractions.is_empty() { 1.0 } else { 1.0 + params.between_weight };
+    let (mut between_points, mut between_slots, mut between_mask, mut between_forces) =
+        (Vec::new(), Vec::<(usize, f64)>::new(), Vec::new(), Vec::new());
     let slot_of = |i: usize| window.row(i / column) * column + i % column;
     for t in 0..params.iterations {
         if cancel.load(Ordering::Relaxed) {
@@ -688,16 +755,10 @@ fn optimize_column(
         if params.peak_check_every > 0 {
             guard.suppress(&points, &mask, slot_of, &mut guard_moves, check);
         }
-        if let (Some(watched), Some(lattice)) = (&watched, lattice) {
+        if let (Some(watched), Some(shares)) = (&watched, slot_shares) {
             lattice_guard
                 .get_or_insert_with(|| {
-                    LatticeGuard::new(
-                        std::slice::from_ref(watched),
-                        &points,
-                        &mask,
-                        slot_of,
-                        Some(lattice.slot_shares),
-                    )
+                    LatticeGuard::new(std::slice::from_ref(watched), &points, &mask, slot_of, Some(shares))
                 })
                 .suppress(&points, &mut guard_moves, check);
         }
@@ -738,14 +799,43 @@ fn optimize_column(
                 counted += 1;
             }
         }
+        // Rank range below + f: the ranks under the column below at offsets interpolated
+        // between the two columns (this column's entry weighs f in them), the last rank where
+        // the parent's dither passes the threshold (as the sampler's uniform case emits).
+        if let Some(lower) = lower {
+            let below = column - 1;
+            for &f in &fractions {
+                between_points.clear();
+                between_slots.clear();
+                between_mask.clear();
+                let rho = below as f64 + f;
+                for p in 0..parents {
+                    fractional_children(window, p, column, rho, (lower, offsets), |i, offset, weight| {
+                        between_points.push(to_torus(p, i, offset));
+                        between_slots.push((window.row(p) * column + i, weight));
+                        between_mask.push(window.is_inner(p));
+                    });
+                }
+                let at = window.spacing_at(rho) * scale;
+                forces_of.compute(&mut grid, &between_points, at, &between_mask, &mut between_forces);
+                for ((&(slot, weight), &force), &inner) in
+                    between_slots.iter().zip(&between_forces).zip(&between_mask)
+                {
+                    if inner {
+                        sum[slot] += (each * weight) * force;
+                    }
+                }
+            }
+        }
         let rms = (squares / counted.max(1) as f64).sqrt();
-        // Moves in torus units, turned into window units below.
+        // Moves in torus units, turned into window units below; a slot moves by its mean
+        // force over its points and the weighted configurations.
         let s = forces_of.step(t, params.iterations, spacing, rms);
         for ((((o, &f), &c), &start), &g) in
             offsets.iter_mut().zip(&sum).zip(&count).zip(starts).zip(&guard_moves)
         {
             if c >= params.min_count.max(1) {
-                let moved = *o + (f * (s / f64::from(c)) + g) / scale - start;
+                let moved = *o + (f * (s / (f64::from(c) * weights)) + g) / scale - start;
                 *o = start + moved.clamp(DVec2::splat(-reach), DVec2::splat(reach));
             }
         }

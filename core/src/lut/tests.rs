@@ -145,8 +145,9 @@ fn columns_bake_independently_and_min_points_changes_only_the_low_columns() {
 /// A bake watching the tiling's hex lattices is as reproducible as any (the same entries for
 /// one thread and for all), and the watch changes the table: the tiling's lattice peaks are
 /// above the target power in the window from the start (control: without it, other entries).
+/// The same for a bake of fractional rank ranges (`between`).
 #[test]
-fn a_lattice_guarded_bake_is_reproducible_and_acts() {
+fn guarded_and_fractional_bakes_are_reproducible_and_act() {
     let objective = Objective::for_target(&crate::optimize::Target::Gbn);
     let start = initial_offsets(lib(), KeyDesign::Shape);
     let run = |params: &BakeParams| {
@@ -169,6 +170,14 @@ fn a_lattice_guarded_bake_is_reproducible_and_acts() {
     assert!(run(&tiny_params()) != all, "the lattice watch changes the table");
     assert!(guarded.describe().ends_with(" lattice_generations=2"), "{}", guarded.describe());
     assert!(!tiny_params().describe().contains("lattice"), "{}", tiny_params().describe());
+    // The fractional ranges too: the same on one thread, and they change the table.
+    let between = BakeParams { between: 1, ..tiny_params() };
+    let all = run(&between);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&between));
+    assert!(one == all, "one thread and all threads bake the same entries with between");
+    assert!(run(&tiny_params()) != all, "the fractional ranges change the table");
+    assert!(between.describe().ends_with(" between=1 between_weight=1"), "{}", between.describe());
+    assert!(!tiny_params().describe().contains("between"), "{}", tiny_params().describe());
 }
 
 /// A re-bake of some columns over another table gives those columns as the whole bake does
@@ -289,6 +298,9 @@ fn bad_parameters_are_refused() {
         BakeParams { margin: f64::NAN, ..tiny_params() },
         BakeParams { lattice_generations: 4, ..tiny_params() },
         BakeParams { lattice_generations: 1, peak_check_every: 0, ..tiny_params() },
+        BakeParams { between: 8, ..tiny_params() },
+        BakeParams { between: 1, between_weight: f64::NAN, ..tiny_params() },
+        BakeParams { between: 1, between_weight: 0.0, ..tiny_params() },
     ] {
         let r = bake(lib(), KeyDesign::Shape, &objective, &params, LutMeta::default(), &no, |_| {});
         assert!(matches!(r, Err(BakeError::Parameter { .. })), "{params:?}");
@@ -632,4 +644,61 @@ fn row_frequencies_match_the_rows_of_a_large_window() {
     }
     let gap = summed.iter().zip(&shares).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(gap < 1e-9, "position shares summed per parent shape differ by {gap}");
+}
+
+/// The fractional rank ranges `BakeParams::between` optimizes are the sampler's, continuous
+/// at both ends: just above c − 1 every parent emits ranks 0 … c − 2 at the column below's
+/// offsets, just below c all c ranks at this column's; halfway, ranks under c − 1 sit at the
+/// mean (their entry here weighing ½) and rank c − 1 comes from the parents whose dither is
+/// below ½, about half of them. Control: the two columns swapped give other offsets at the
+/// low end.
+#[test]
+fn fractional_children_glide_from_the_column_below_to_the_column() {
+    use super::bake::fractional_children;
+    let window =
+        super::window::Window::build(lib(), KeyDesign::Position, 2_000, DVec2::splat(0.5), 3, 0.0).unwrap();
+    let (column, below) = (5, 4);
+    let rows = (0..window.len()).map(|p| window.row(p)).max().unwrap() + 1;
+    let value = |k: usize| DVec2::new((k as f64 * 0.618).fract() - 0.5, (k as f64 * 0.414).fract() - 0.5);
+    let lower: Vec<DVec2> = (0..rows * below).map(value).collect();
+    let own: Vec<DVec2> = (0..rows * column).map(|k| value(k + 7_919)).collect();
+    let children = |p: usize, rho: f64, columns: (&[DVec2], &[DVec2])| {
+        let mut out = Vec::new();
+        fractional_children(&window, p, column, rho, columns, |i, o, w| out.push((i, o, w)));
+        out
+    };
+    let mut last_at_half = 0;
+    let mut control_differs = false;
+    for p in 0..window.len() {
+        let row = window.row(p);
+        let low = children(p, below as f64 + 1e-9, (&lower, &own));
+        assert_eq!(low.iter().map(|c| c.0).collect::<Vec<_>>(), (0..below).collect::<Vec<_>>());
+        for &(i, o, w) in &low {
+            assert!((o - lower[row * below + i]).length() < 1e-8, "parent {p} rank {i}");
+            assert!((w - 1e-9).abs() < 1e-12);
+        }
+        let high = children(p, column as f64 - 1e-9, (&lower, &own));
+        assert_eq!(high.iter().map(|c| c.0).collect::<Vec<_>>(), (0..column).collect::<Vec<_>>());
+        for &(i, o, _) in &high {
+            assert!((o - own[row * column + i]).length() < 1e-8, "parent {p} rank {i}");
+        }
+        let half = children(p, below as f64 + 0.5, (&lower, &own));
+        assert!(half.len() == below || half.len() == column);
+        last_at_half += usize::from(half.len() == column);
+        for &(i, o, w) in &half {
+            let expected = if i < below {
+                0.5 * (lower[row * below + i] + own[row * column + i])
+            } else {
+                own[row * column + i]
+            };
+            assert!((o - expected).length() < 1e-12 && w == if i < below { 0.5 } else { 1.0 });
+        }
+        // Control: this column's entries where the column below belongs.
+        let swapped: Vec<DVec2> = (0..rows * below).map(|s| own[(s / below) * column + s % below]).collect();
+        let wrong = children(p, below as f64 + 1e-9, (&swapped, &own));
+        control_differs |= wrong.iter().any(|&(i, o, _)| (o - lower[row * below + i]).length() > 1e-3);
+    }
+    let share = last_at_half as f64 / window.len() as f64;
+    assert!((0.4..0.6).contains(&share), "share of parents emitting the last rank halfway: {share}");
+    assert!(control_differs);
 }

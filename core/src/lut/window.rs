@@ -17,6 +17,9 @@ pub struct Window {
     lambda: usize,
     /// Per parent: its row in the window's key design.
     rows: Vec<u32>,
+    /// Per parent: its rank in its own parent (the grandparent), which dithers the sampler's
+    /// threshold ([`crate::sampling::dither`]).
+    ranks: Vec<u32>,
     /// Per parent: whether it is an interior parent (its forces count).
     inner: Vec<bool>,
     /// Per parent × λ: child centroids in rank order.
@@ -59,6 +62,7 @@ impl Window {
         let mut window = Window {
             lambda,
             rows: Vec::new(),
+            ranks: Vec::new(),
             inner: Vec::new(),
             children: Vec::new(),
             parent_area: (lambda * m) as f64 * 3f64.sqrt() / 2.0,
@@ -74,6 +78,7 @@ impl Window {
                 }
                 let key = ParentKey { shape: p.shape, rank: rank as u32, parent_shape: g.shape };
                 window.rows.push(design.row(key, lambda) as u32);
+                window.ranks.push(key.rank);
                 let d = (c - centre).abs();
                 window.inner.push(d.x <= inner_half && d.y <= inner_half);
                 for child in library.children(&p)? {
@@ -84,6 +89,11 @@ impl Window {
             }
         }
         Ok(window)
+    }
+
+    /// The subdivision factor λ (children per parent).
+    pub fn lambda(&self) -> usize {
+        self.lambda
     }
 
     /// Number of parents.
@@ -104,6 +114,11 @@ impl Window {
     /// Row of parent `p`.
     pub fn row(&self, p: usize) -> usize {
         self.rows[p] as usize
+    }
+
+    /// Rank of parent `p` in its parent.
+    pub fn rank(&self, p: usize) -> u32 {
+        self.ranks[p]
     }
 
     /// Whether parent `p` is interior.
@@ -127,6 +142,12 @@ impl Window {
     /// Mean spacing of the points of rank-range column `column` (r points per parent),
     /// window units: √(parent area / r).
     pub fn spacing(&self, column: usize) -> f64 {
-        (self.parent_area / column as f64).sqrt()
+        self.spacing_at(column as f64)
+    }
+
+    /// Mean spacing of `per_parent` points per parent (a fractional rank range), window
+    /// units: √(parent area / `per_parent`).
+    pub fn spacing_at(&self, per_parent: f64) -> f64 {
+        (self.parent_area / per_parent).sqrt()
     }
 }

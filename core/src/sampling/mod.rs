@@ -10,6 +10,7 @@ pub mod sampler;
 
 pub use offsets::{CentroidOffsets, OffsetTable, ParentKey, between_columns, interpolated_offset};
 pub(crate) use offsets::{complex_mul, lerp};
+pub(crate) use sampler::dither;
 pub use sampler::{
     Amount, MAX_COUNT, Request, Sample, SampleBuffers, SampleError, SampleStats, SampleSummary, Sampler,
     Sampling, TASKS, Threshold,

@@ -948,7 +948,7 @@ impl<'a> Sampler<'a> {
 /// steps, so ⌈ρ − u⌉ averages to ρ over siblings, and ρ = 1 + ε (just past a level
 /// transition) emits exactly one child per tile, as ρ = λ − ε did one level up.
 #[inline]
-fn dither(rank: u32, lambda: usize) -> f64 {
+pub(crate) fn dither(rank: u32, lambda: usize) -> f64 {
     (f64::from(rank) + 0.5) / lambda as f64
 }
 
