@@ -205,7 +205,7 @@ const LATTICE_K_LO_OVER_SQRT_N: f64 = 0.5;
 const LATTICE_K_HI_OVER_SQRT_N: f64 = 3.0;
 
 /// Most fractional rank ranges per column ([`BakeParams::between`]).
-const MAX_BETWEEN: u32 = 7;
+pub const MAX_BETWEEN: u32 = 7;
 
 /// Most hex lattices watched ([`BakeParams::lattice_generations`]): the parents', the
 /// grandparents' and the great-grandparents', the generations whose classes are the position
