@@ -140,8 +140,8 @@ pub struct BakeParams {
     /// (the interpolation weight), weighted `between_weight`/K each against 1 for the integer
     /// range, and a slot's move is the weighted mean. At most [`MAX_BETWEEN`].
     pub between: u32,
-    /// The fractional ranges' total weight against the integer range's 1 (with `between` >
-    /// 0): 1 weighs the two alike, smaller keeps more of the integer range's quality.
+    /// The fractional ranges' total weight against the integer range's 1 (when `between` is
+    /// positive): 1 weighs the two alike, smaller keeps more of the integer range's quality.
     pub between_weight: f64,
     /// Root seed of the window's tiling.
     pub seed: u64,
@@ -654,10 +654,10 @@ pub(super) fn fractional_children(
 /// within `space.1` per axis of its start `space.0[slot]` (the stored range).
 /// `slot_shares`: per slot (rows × column, row-major), the share of the tiling's parents that
 /// read its row (the lattice guard's weights), Some exactly when the guard is on
-/// (`params.lattice_generations` positive). `lower`: the offsets of the column below (rows × (column − 1)) when the lattice
-/// guard (halfway to it, where the sampler interpolates,
-/// [`crate::sampling::between_columns`]) or [`BakeParams::between`] reads them; None for
-/// column 1.
+/// (`params.lattice_generations` positive). `lower`: the offsets of the column below
+/// (rows × (column − 1)) when the lattice guard (halfway to it, where the sampler
+/// interpolates, [`crate::sampling::between_columns`]) or [`BakeParams::between`] reads
+/// them; None for column 1.
 #[allow(clippy::too_many_arguments)]
 fn optimize_column(
     window: &Window,
