@@ -163,21 +163,20 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
         )
         .unwrap()
     };
-    let guarded = BakeParams { lattice_generations: 2, ..tiny_params() };
-    let all = run(&guarded);
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&guarded));
-    assert!(one == all, "one thread and all threads bake the same entries");
-    assert!(run(&tiny_params()) != all, "the lattice watch changes the table");
-    assert!(guarded.describe().ends_with(" lattice_generations=2"), "{}", guarded.describe());
-    assert!(!tiny_params().describe().contains("lattice"), "{}", tiny_params().describe());
-    // The fractional ranges too: the same on one thread, and they change the table.
-    let between = BakeParams { between: 1, ..tiny_params() };
-    let all = run(&between);
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&between));
-    assert!(one == all, "one thread and all threads bake the same entries with between");
-    assert!(run(&tiny_params()) != all, "the fractional ranges change the table");
-    assert!(between.describe().ends_with(" between=1 between_weight=1"), "{}", between.describe());
-    assert!(!tiny_params().describe().contains("between"), "{}", tiny_params().describe());
+    let plain = run(&tiny_params());
+    // Each option: its parameters, the end of their metadata line, and the word that the
+    // plain line lacks.
+    for (params, line, word) in [
+        (BakeParams { lattice_generations: 2, ..tiny_params() }, " lattice_generations=2", "lattice"),
+        (BakeParams { between: 1, ..tiny_params() }, " between=1 between_weight=1", "between"),
+    ] {
+        let all = run(&params);
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&params));
+        assert!(one == all, "{word}: one thread and all threads bake the same entries");
+        assert!(plain != all, "{word}: the option changes the table");
+        assert!(params.describe().ends_with(line), "{}", params.describe());
+        assert!(!tiny_params().describe().contains(word), "{}", tiny_params().describe());
+    }
 }
 
 /// A re-bake of some columns over another table gives those columns as the whole bake does
