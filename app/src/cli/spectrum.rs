@@ -37,7 +37,6 @@ pub struct Args {
     /// Plot radial power and anisotropy to this PNG file.
     #[arg(long, value_name = "PLOT.png")]
     png: Option<PathBuf>,
-    /// Reference curves to overlay in the PNG (CSV files such as shared/reference/spectra/*.csv).
     /// Plot the 2D Hann-tapered amplitude over |k| ≤ 3√N (log scale, DC = 1) to this PNG, with
     /// the peak-amplitude shell 3 < |k| ≤ 3√N drawn and every peak ≥ --mark circled.
     #[arg(long, value_name = "PLOT.png")]
@@ -45,6 +44,7 @@ pub struct Args {
     /// Peak amplitude that --png2d circles (0.1: the supplement's marks).
     #[arg(long, value_name = "A", default_value_t = 0.1)]
     mark: f64,
+    /// Reference curves to overlay in the PNG (CSV files such as shared/reference/spectra/*.csv).
     #[arg(long = "ref", value_name = "FILE.csv")]
     refs: Vec<PathBuf>,
     /// Largest frequency evaluated, in f/√N (the disk |k| ≤ ceil(F·√N)).

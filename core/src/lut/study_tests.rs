@@ -20,6 +20,15 @@ use crate::sampling::{CentroidOffsets, Sampler};
 use crate::spectrum::band_power;
 use crate::tiling::shipped::{LibraryKey, library};
 
+/// Every third annulus up to f/√N = 2.5 as `f:measured/reference`, on one line.
+fn print_curves(measured: &crate::spectrum::RadialSpectrum, reference: &crate::spectrum::RadialSpectrum) {
+    let rows = measured.f_over_sqrt_n.iter().zip(&measured.power).zip(&reference.power);
+    for ((f, a), b) in rows.take_while(|x| *x.0.0 <= 2.5).step_by(3) {
+        eprint!(" {f:.2}:{a:.2}/{b:.2}");
+    }
+    eprintln!();
+}
+
 fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
@@ -140,18 +149,7 @@ fn measure_bake() {
             max_radial_deviation(&q.radial, &reference.radial, 2.5)
         );
         if env("CURVES", 0) == 1 {
-            for ((f, a), b) in q
-                .radial
-                .f_over_sqrt_n
-                .iter()
-                .zip(&q.radial.power)
-                .zip(&reference.radial.power)
-                .take_while(|x| *x.0.0 <= 2.5)
-                .step_by(3)
-            {
-                eprint!(" {f:.2}:{a:.2}/{b:.2}");
-            }
-            eprintln!();
+            print_curves(&q.radial, &reference.radial);
         }
         if let Some(nu0) = std::env::var("TARGET")
             .ok()
@@ -171,7 +169,7 @@ fn measure_bake() {
 /// 27, 36), P_low, the radial peak and the largest deviation from the GBN optimizer's radial
 /// curve (f/√N ≤ 2.5) of `REPS` (default 10) windows of N ≈ 4096 from root seeds
 /// `WINDOW_SEED` (default 1000, as `tests/tests/e2e/lut_targets.rs`) on; for a step table also
-/// its mean power below 0.9·ν0 and above 1.3·ν0.
+/// its mean power below 0.9·ν0 and above 1.3·ν0. `CURVES=1` also prints the radial curves.
 #[test]
 #[ignore]
 fn measure_table() {
@@ -196,6 +194,9 @@ fn measure_table() {
         let q = quality(column, &uniform_windows(&sampler, lut, column, 4096, reps, seed).unwrap(), 3.0);
         let dev = max_radial_deviation(&q.radial, &reference.radial, 2.5);
         eprint!("r={column:2}: p_low {:.4} peak {:.2}@{:.3} dev {dev:.2}", q.p_low, q.peak, q.peak_at);
+        if env("CURVES", 0) == 1 {
+            print_curves(&q.radial, &reference.radial);
+        }
         if let Some(nu0) = nu0 {
             eprint!(
                 " | below 0.9ν0 {:.4} above 1.3ν0 {:.3}",
