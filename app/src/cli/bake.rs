@@ -98,6 +98,12 @@ pub struct Args {
     /// of the integer ranges' quality, larger favours the ranges between them.
     #[arg(long, value_name = "W", default_value_t = 1.0)]
     between_weight: f64,
+    /// `--target gbn` only: the Gaussian kernel width σ in mean point spacings (σ·√N), in
+    /// [0.1, 2]. Default 0.7, the GBN optimizer's own. A table's samples order less than free
+    /// points, and a narrower kernel (0.6) brings their radial curve closer to the
+    /// optimizer's own at σ 0.7 (see README).
+    #[arg(long, value_name = "S")]
+    gbn_sigma: Option<f64>,
     #[command(flatten)]
     tiling: TilingArgs,
     /// Print the summary as one JSON object (keys file, bytes, rows, key, target, seconds,
@@ -140,8 +146,8 @@ pub fn run(args: &Args) -> Result<()> {
         _ => None,
     };
     let design = base.as_ref().map_or(design, |b| b.table.design());
+    let objective = objective(&target, args.gbn_sigma)?;
     let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
-    let objective = Objective::for_target(&target);
     let mut meta = bake_meta(&target, &objective, &params, design, env!("CARGO_PKG_VERSION"));
     if let Some(b) = &base {
         meta.params = format!("{} rebaked columns={} over crc={:08x}", meta.params, b.list, b.crc);
@@ -208,6 +214,27 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The bake's objective for `target`, with the GBN kernel width `gbn_sigma` if given (refused
+/// for other targets and outside [0.1, 2], before the bake).
+fn objective(target: &Target, gbn_sigma: Option<f64>) -> Result<Objective> {
+    let mut objective = Objective::for_target(target);
+    if let Some(s) = gbn_sigma {
+        match &mut objective {
+            Objective::Gbn { sigma_factor, .. } if s.is_finite() && (0.1..=2.0).contains(&s) => {
+                *sigma_factor = s
+            }
+            Objective::Gbn { .. } => {
+                bail!("--gbn-sigma {s}: the kernel width must be in [0.1, 2] mean spacings")
+            }
+            _ => bail!(
+                "--gbn-sigma {s}: only --target gbn has a kernel width, not --target {}",
+                target.to_text()
+            ),
+        }
+    }
+    Ok(objective)
 }
 
 /// The table a `--from` bake starts from.

@@ -9,7 +9,7 @@
 //! default 1,9,18,27,36), `ALL=1` (bake every column), `TARGET` (a bake target, `gbnpairs`:
 //! PCF matching to the GBN optimizer's measured g, `gbncurve`: to its radial curve), `SIGMA`,
 //! `STEP`, `RATIO`, `CUTOFF`, `MIN_COUNT`, `REFINE` (iterations of `gbnpairs` after the bake),
-//! `REFINE_STEP`, `GUARD` (peak check period, 0 = off), `REPS` (realizations), `CURVES=1` (print the radial curves).
+//! `REFINE_STEP`, `GUARD` (peak check period, 0 = off), `LATTICE` (the lattice guard's generations), `REPS` (realizations), `CURVES=1` (print the radial curves).
 
 use std::sync::atomic::AtomicBool;
 
@@ -48,6 +48,7 @@ fn measure_bake() {
         iterations: env("ITERS", 60),
         min_count: env("MIN_COUNT", 1),
         peak_check_every: env("GUARD", 10),
+        lattice_generations: env("LATTICE", 0),
         ..BakeParams::full(1)
     };
     let reps = env("REPS", 4);

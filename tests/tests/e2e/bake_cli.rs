@@ -116,6 +116,25 @@ fn the_same_bake_twice_gives_the_same_bytes() {
     assert_ne!(bytes, std::fs::read(&c).unwrap(), "the seed changes nothing");
 }
 
+/// `--gbn-sigma` sets the GBN kernel width of the bake: 0.7 is the default's (the same bytes),
+/// 0.6 another table, recorded in the file's optimizer line.
+#[test]
+fn the_gbn_kernel_width_is_the_bakes_and_recorded() {
+    use trihex::lut::read_lut;
+    let lib = trihex::tiling::library(trihex::tiling::LibraryKey::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name);
+    ok(&bake("gbn", &path("default.thl"), &[]), "default");
+    ok(&bake("gbn", &path("s07.thl"), &["--gbn-sigma", "0.7"]), "0.7");
+    ok(&bake("gbn", &path("s06.thl"), &["--gbn-sigma", "0.6"]), "0.6");
+    let bytes = |name: &str| std::fs::read(path(name)).unwrap();
+    assert_eq!(bytes("default.thl"), bytes("s07.thl"), "--gbn-sigma 0.7 is not the default");
+    assert_ne!(bytes("default.thl"), bytes("s06.thl"), "--gbn-sigma 0.6 changed nothing");
+    let optimizer = |name: &str| read_lut(&path(name), lib).unwrap().meta().optimizer.clone();
+    assert!(optimizer("s06.thl").contains("sigma_factor=0.6"), "{}", optimizer("s06.thl"));
+    assert!(optimizer("default.thl").contains("sigma_factor=0.7"), "{}", optimizer("default.thl"));
+}
+
 /// `--from T --columns L` re-bakes the listed columns of T and keeps the others: over a
 /// table of seed 2, re-baking columns 1, 5–6 and 30 with seed 1 gives seed 1's whole bake
 /// there and seed 2's table elsewhere (control: the two whole bakes differ in every column).
@@ -224,8 +243,14 @@ fn bad_targets_and_outputs_are_refused_before_baking() {
         assert!(stderr(&o).contains(needle), "{what}: {}", stderr(&o));
         assert!(!out.exists(), "{what}: an output file was created");
     }
-    for (flags, what) in [(["--key", "grandparent"], "unknown key"), (["--parents", "0"], "no parents")] {
-        let o = trihex(&[&["bake", "--target", "gbn", "-o", out.to_str().unwrap()][..], &flags].concat());
+    for (target, flags, what) in [
+        ("gbn", ["--key", "grandparent"], "unknown key"),
+        ("gbn", ["--parents", "0"], "no parents"),
+        ("gbn", ["--gbn-sigma", "0.05"], "kernel too narrow"),
+        ("gbn", ["--gbn-sigma", "NaN"], "kernel width NaN"),
+        ("step:0.4", ["--gbn-sigma", "0.6"], "kernel width for a step target"),
+    ] {
+        let o = trihex(&[&["bake", "--target", target, "-o", out.to_str().unwrap()][..], &flags].concat());
         assert_refused(&o, what);
         assert!(stderr(&o).contains(&flags.join(" ")), "{what}: {}", stderr(&o));
         assert!(!out.exists(), "{what}: an output file was created");
