@@ -19,8 +19,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use trihex::lut::{
-    BakeError, BakeParams, KeyDesign, Objective, OffsetLut, Progress, bake, bake_meta, decode, rebake,
-    write_lut,
+    BakeError, BakeParams, KernelWidth, KeyDesign, Objective, OffsetLut, Progress, bake, bake_meta, decode,
+    rebake, write_lut,
 };
 use trihex::optimize::Target;
 use trihex::tiling::RuleLibrary;
@@ -98,12 +98,14 @@ pub struct Args {
     /// of the integer ranges' quality, larger favours the ranges between them.
     #[arg(long, value_name = "W", default_value_t = 1.0)]
     between_weight: f64,
-    /// `--target gbn` only: the Gaussian kernel width σ in mean point spacings (σ·√N), in
-    /// [0.1, 2]. Default 0.7, the GBN optimizer's own. A table's samples order less than free
-    /// points, and a narrower kernel (0.6) brings their radial curve closer to the
-    /// optimizer's own at σ 0.7 (see README).
-    #[arg(long, value_name = "S")]
-    gbn_sigma: Option<f64>,
+    /// `--target gbn` only: the Gaussian kernel width σ in mean point spacings (σ·√N), each
+    /// in [0.1, 2]: `S` for every column, or knots `C:S,C:S,…` (increasing columns,
+    /// interpolated linearly, held beyond the ends), e.g. `1:0.5,9:0.55,36:0.65`. Default 0.7,
+    /// the GBN optimizer's own. A table's samples order less than free points, most at low
+    /// rank ranges, and a narrower kernel brings their radial curve closer to the optimizer's
+    /// (see README).
+    #[arg(long, value_name = "SIGMA")]
+    gbn_sigma: Option<String>,
     #[command(flatten)]
     tiling: TilingArgs,
     /// Print the summary as one JSON object (keys file, bytes, rows, key, target, seconds,
@@ -146,7 +148,7 @@ pub fn run(args: &Args) -> Result<()> {
         _ => None,
     };
     let design = base.as_ref().map_or(design, |b| b.table.design());
-    let objective = objective(&target, args.gbn_sigma)?;
+    let objective = objective(&target, args.gbn_sigma.as_deref())?;
     let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
     let mut meta = bake_meta(&target, &objective, &params, design, env!("CARGO_PKG_VERSION"));
     if let Some(b) = &base {
@@ -217,22 +219,17 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 /// The bake's objective for `target`, with the GBN kernel width `gbn_sigma` if given (refused
-/// for other targets and outside [0.1, 2], before the bake).
-fn objective(target: &Target, gbn_sigma: Option<f64>) -> Result<Objective> {
+/// for other targets, and if malformed, before the bake).
+fn objective(target: &Target, gbn_sigma: Option<&str>) -> Result<Objective> {
     let mut objective = Objective::for_target(target);
-    if let Some(s) = gbn_sigma {
-        match &mut objective {
-            Objective::Gbn { sigma_factor, .. } if s.is_finite() && (0.1..=2.0).contains(&s) => {
-                *sigma_factor = s
-            }
-            Objective::Gbn { .. } => {
-                bail!("--gbn-sigma {s}: the kernel width must be in [0.1, 2] mean spacings")
-            }
-            _ => bail!(
-                "--gbn-sigma {s}: only --target gbn has a kernel width, not --target {}",
+    if let Some(text) = gbn_sigma {
+        let Objective::Gbn { sigma, .. } = &mut objective else {
+            bail!(
+                "--gbn-sigma {text}: only --target gbn has a kernel width, not --target {}",
                 target.to_text()
-            ),
-        }
+            );
+        };
+        *sigma = KernelWidth::parse(text).with_context(|| format!("--gbn-sigma {text}"))?;
     }
     Ok(objective)
 }

@@ -18,6 +18,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use super::kernel_width::KernelWidth;
 use super::key::KeyDesign;
 use super::lattice_guard::{LatticeGuard, WatchedLattice};
 use super::peaks::PeakGuard;
@@ -35,12 +36,12 @@ use crate::tiling::traverse::TraverseError;
 /// What the table is optimized for.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Objective {
-    /// Gaussian blue noise (Ahmed et al. 2022): σ = `sigma_factor` mean spacings, steps
+    /// Gaussian blue noise (Ahmed et al. 2022): σ = `sigma.at(column)` mean spacings, steps
     /// decaying geometrically from `step` to `step`·`final_step_ratio` (dimensionless, as
     /// [`crate::optimize::GbnParams`]).
     Gbn {
-        /// σ in mean spacings of the column's points.
-        sigma_factor: f64,
+        /// σ in mean spacings of the column's points, per column.
+        sigma: KernelWidth,
         /// First step.
         step: f64,
         /// Last step as a fraction of the first.
@@ -78,7 +79,11 @@ impl Objective {
     /// [`crate::optimize::PcfParams`] defaults).
     pub fn for_target(target: &Target) -> Objective {
         match target {
-            Target::Gbn => Objective::Gbn { sigma_factor: 0.7, step: 0.6, final_step_ratio: 0.4 },
+            Target::Gbn => Objective::Gbn {
+                sigma: KernelWidth::constant(0.7).expect("0.7 is in range"),
+                step: 0.6,
+                final_step_ratio: 0.4,
+            },
             other => Objective::Pcf { target: other.clone(), cutoff: 4.0, step: 0.1 },
         }
     }
@@ -86,8 +91,11 @@ impl Objective {
     /// One line naming the optimizer and its parameters (recorded in the file).
     pub fn describe(&self) -> String {
         match self {
-            Objective::Gbn { sigma_factor, step, final_step_ratio } => {
-                format!("gbn sigma_factor={sigma_factor} step={step} final_step_ratio={final_step_ratio}")
+            Objective::Gbn { sigma, step, final_step_ratio } => {
+                format!(
+                    "gbn sigma_factor={} step={step} final_step_ratio={final_step_ratio}",
+                    sigma.to_text()
+                )
             }
             Objective::Pcf { target, cutoff, step } => {
                 format!("pcf-match target={} cutoff={cutoff} step={step}", target.to_text())
@@ -436,7 +444,6 @@ pub fn bake_columns(
     let starts = initial_offsets(library, design);
     // The lattice guard's weights, only when it is on.
     let row_shares = (params.lattice_generations > 0).then(|| design.row_frequencies(library));
-    let forces = Forces::new(objective)?;
     // Columns with the same window size share one window (built when first needed).
     let mut window: Option<(usize, Window)> = None;
     for &column in columns {
@@ -472,7 +479,7 @@ pub fn bake_columns(
         optimize_column(
             window,
             column,
-            &forces,
+            &Forces::new(objective, column)?,
             params,
             row_shares.is_some().then_some(&slot_shares[..]),
             needs_lower.then_some(&lower[..]),
@@ -544,10 +551,8 @@ fn check(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
         return bad("between_weight", params.between_weight, "in (0, 16]");
     }
     match objective {
-        Objective::Gbn { sigma_factor, step, final_step_ratio } => {
-            if !(sigma_factor.is_finite() && (0.1..=2.0).contains(sigma_factor)) {
-                return bad("sigma_factor", *sigma_factor, "in [0.1, 2]");
-            }
+        // σ is in range by construction (`KernelWidth`).
+        Objective::Gbn { step, final_step_ratio, .. } => {
             if !(step.is_finite() && *step > 0.0 && *step <= 4.0) {
                 return bad("step", *step, "in (0, 4]");
             }
@@ -571,10 +576,11 @@ enum Forces {
 }
 
 impl Forces {
-    fn new(objective: &Objective) -> Result<Forces, BakeError> {
+    /// The optimizer of `objective` for rank-range column `column`.
+    fn new(objective: &Objective, column: usize) -> Result<Forces, BakeError> {
         Ok(match objective {
-            &Objective::Gbn { sigma_factor, step, final_step_ratio } => {
-                Forces::Gbn { sigma_factor, step, final_step_ratio }
+            &Objective::Gbn { ref sigma, step, final_step_ratio } => {
+                Forces::Gbn { sigma_factor: sigma.at(column), step, final_step_ratio }
             }
             Objective::Pcf { target, cutoff, step } => {
                 Forces::Pcf { forces: PairForces::new(target, *cutoff)?, step: *step }

@@ -14,6 +14,7 @@
 pub mod bake;
 pub mod eval;
 pub mod file;
+pub mod kernel_width;
 pub mod key;
 pub mod lattice_guard;
 pub mod peaks;
@@ -23,6 +24,7 @@ pub mod window;
 
 pub use bake::{BakeError, BakeParams, Objective, Progress, bake, bake_meta, rebake};
 pub use file::{LutFileError, decode, encode, read_lut, write_lut};
+pub use kernel_width::{KernelWidth, KernelWidthError};
 pub use key::KeyDesign;
 pub use table::{LutMeta, OffsetLut, TableError};
 

@@ -7,7 +7,7 @@
 //! `SHAPE_PARENTS` (the shape stage of a position bake), `MIN_POINTS` (see
 //! [`BakeParams::min_points`]; the shape stage of a position bake has none), `ITERS`, `COLUMNS` (e.g. `9,36`;
 //! default 1,9,18,27,36), `ALL=1` (bake every column), `TARGET` (a bake target, `gbnpairs`:
-//! PCF matching to the GBN optimizer's measured g, `gbncurve`: to its radial curve), `SIGMA`,
+//! PCF matching to the GBN optimizer's measured g, `gbncurve`: to its radial curve), `SIGMA` (a `--gbn-sigma` text),
 //! `STEP`, `RATIO`, `CUTOFF`, `MIN_COUNT`, `REFINE` (iterations of `gbnpairs` after the bake),
 //! `REFINE_STEP`, `GUARD` (peak check period, 0 = off), `LATTICE` (the lattice guard's generations), `REPS` (realizations), `CURVES=1` (print the radial curves).
 
@@ -76,7 +76,7 @@ fn measure_bake() {
         }
         Ok(t) => Objective::for_target(&crate::optimize::Target::parse(&t).unwrap()),
         Err(_) => Objective::Gbn {
-            sigma_factor: env("SIGMA", 0.7),
+            sigma: KernelWidth::parse(&std::env::var("SIGMA").unwrap_or("0.7".into())).unwrap(),
             step: env("STEP", 0.6),
             final_step_ratio: env("RATIO", 0.4),
         },

@@ -304,10 +304,11 @@ fn bad_parameters_are_refused() {
         let r = bake(lib(), KeyDesign::Shape, &objective, &params, LutMeta::default(), &no, |_| {});
         assert!(matches!(r, Err(BakeError::Parameter { .. })), "{params:?}");
     }
-    let bad = Objective::Gbn { sigma_factor: 0.0, step: 0.5, final_step_ratio: 0.5 };
+    let sigma = KernelWidth::constant(0.7).unwrap();
+    let bad = Objective::Gbn { sigma, step: 0.0, final_step_ratio: 0.5 };
     assert!(matches!(
         bake(lib(), KeyDesign::Shape, &bad, &tiny_params(), LutMeta::default(), &no, |_| {}),
-        Err(BakeError::Parameter { name: "sigma_factor", .. })
+        Err(BakeError::Parameter { name: "step", .. })
     ));
 }
 

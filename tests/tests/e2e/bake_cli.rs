@@ -117,7 +117,8 @@ fn the_same_bake_twice_gives_the_same_bytes() {
 }
 
 /// `--gbn-sigma` sets the GBN kernel width of the bake: 0.7 is the default's (the same bytes),
-/// 0.6 another table, recorded in the file's optimizer line.
+/// 0.6 and the knots 1:0.6,36:0.7 (0.6 at column 1 rising to 0.7) other tables, each recorded
+/// in the file's optimizer line.
 #[test]
 fn the_gbn_kernel_width_is_the_bakes_and_recorded() {
     use trihex::lut::read_lut;
@@ -127,12 +128,17 @@ fn the_gbn_kernel_width_is_the_bakes_and_recorded() {
     ok(&bake("gbn", &path("default.thl"), &[]), "default");
     ok(&bake("gbn", &path("s07.thl"), &["--gbn-sigma", "0.7"]), "0.7");
     ok(&bake("gbn", &path("s06.thl"), &["--gbn-sigma", "0.6"]), "0.6");
+    ok(&bake("gbn", &path("knots.thl"), &["--gbn-sigma", "1:0.6,36:0.7"]), "knots");
     let bytes = |name: &str| std::fs::read(path(name)).unwrap();
     assert_eq!(bytes("default.thl"), bytes("s07.thl"), "--gbn-sigma 0.7 is not the default");
     assert_ne!(bytes("default.thl"), bytes("s06.thl"), "--gbn-sigma 0.6 changed nothing");
+    for other in ["default.thl", "s06.thl"] {
+        assert_ne!(bytes("knots.thl"), bytes(other), "the knots bake is the same as {other}");
+    }
     let optimizer = |name: &str| read_lut(&path(name), lib).unwrap().meta().optimizer.clone();
     assert!(optimizer("s06.thl").contains("sigma_factor=0.6"), "{}", optimizer("s06.thl"));
     assert!(optimizer("default.thl").contains("sigma_factor=0.7"), "{}", optimizer("default.thl"));
+    assert!(optimizer("knots.thl").contains("sigma_factor=1:0.6,36:0.7 "), "{}", optimizer("knots.thl"));
 }
 
 /// `--from T --columns L` re-bakes the listed columns of T and keeps the others: over a
@@ -248,6 +254,7 @@ fn bad_targets_and_outputs_are_refused_before_baking() {
         ("gbn", ["--parents", "0"], "no parents"),
         ("gbn", ["--gbn-sigma", "0.05"], "kernel too narrow"),
         ("gbn", ["--gbn-sigma", "NaN"], "kernel width NaN"),
+        ("gbn", ["--gbn-sigma", "9:0.5,3:0.6"], "knot columns decreasing"),
         ("step:0.4", ["--gbn-sigma", "0.6"], "kernel width for a step target"),
     ] {
         let o = trihex(&[&["bake", "--target", target, "-o", out.to_str().unwrap()][..], &flags].concat());
