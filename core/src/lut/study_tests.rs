@@ -20,10 +20,11 @@ use crate::sampling::{CentroidOffsets, Sampler};
 use crate::spectrum::band_power;
 use crate::tiling::shipped::{LibraryKey, library};
 
-/// Every third annulus up to f/√N = 2.5 as `f:measured/reference`, on one line.
+/// Every `CURVE_STEP`-th annulus (default 3) up to f/√N = 2.5 as `f:measured/reference`, on
+/// one line.
 fn print_curves(measured: &crate::spectrum::RadialSpectrum, reference: &crate::spectrum::RadialSpectrum) {
     let rows = measured.f_over_sqrt_n.iter().zip(&measured.power).zip(&reference.power);
-    for ((f, a), b) in rows.take_while(|x| *x.0.0 <= 2.5).step_by(3) {
+    for ((f, a), b) in rows.take_while(|x| *x.0.0 <= 2.5).step_by(env("CURVE_STEP", 3usize).max(1)) {
         eprint!(" {f:.2}:{a:.2}/{b:.2}");
     }
     eprintln!();
