@@ -37,10 +37,11 @@ static CANCEL: AtomicBool = AtomicBool::new(false);
 #[command(after_help = "Targets (frequencies ν in f/√N, white noise has power 1): `gbn` (Gaussian \
     blue noise), `step:NU0` (power 0 below ν0, 1 above; ν0 ≤ 0.5639), `peak:NU0,HEIGHT,WIDTH` \
     (power 0 below ν0, a Gaussian peak of HEIGHT and WIDTH at ν0 decaying to 1), `curve:FILE.csv` \
-    (a radial curve CSV: `f_over_sqrtN,radial_mean_power,…` as the spectrum curves).\n\nThe full bake (40 000 parents, 200 \
-    iterations per column) of the position key takes about an hour on 2 cores for gbn and about \
-    twice that for pair-correlation targets; --quick (4 000 parents, 60 iterations) takes \
-    minutes and is for trying targets. --from FILE.thl --columns LIST re-bakes some columns of a \
+    (a radial curve CSV: `f_over_sqrtN,radial_mean_power,…` as the spectrum curves).\n\nBake times on 2 cores: the shipped `blue` \
+    (gbn, 20 000 parents, --min-points 320000, 200 iterations per column) about 2.2 h, the \
+    shipped `step` (4 000 parents, --min-points 320000, 120 iterations of pair-correlation \
+    matching) about 1.7 h (resources/lut/MANIFEST.md); --quick (4 000 parents, 60 \
+    iterations) takes minutes and is for trying targets. --from FILE.thl --columns LIST re-bakes some columns of a \
     table and keeps the rest. Ctrl-C cancels: nothing is written. The table is tied to its tiling: give \
     `sample`/`stipple` the same --lambda, --polyhex and --regular.")]
 pub struct Args {

@@ -3,7 +3,7 @@
 //! a byte-identical file), with a progress bar, ETA and Cancel; the finished table can be
 //! chosen for the stipples with one click.
 //!
-//! Invariants: at most one bake runs; it runs on its own thread (minutes to an hour), never
+//! Invariants: at most one bake runs; it runs on its own thread (minutes to hours), never
 //! on the sampling worker, so the stipples stay live; the file is written only after a
 //! successful bake, atomically (`write_lut`), so Cancel or a failure leaves no file; the
 //! fields are checked before the thread starts, so a typo fails at once.
@@ -213,7 +213,8 @@ impl BakeWindow {
                 ui.end_row();
             });
             ui.weak(
-                "quick: 4 000 parents, 60 iterations (minutes); full: 40 000 and 200 (about an hour). \
+                "quick: 4 000 parents, 60 iterations (minutes); full: 40 000 and 200 (hours: the shipped blue, \
+                 with half the parents, took about 2.2 h on 2 cores). \
                  The low columns' windows hold at least ten points per parent.",
             );
         });
