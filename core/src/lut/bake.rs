@@ -444,6 +444,7 @@ pub fn bake_columns(
     let starts = initial_offsets(library, design);
     // The lattice guard's weights, only when it is on.
     let row_shares = (params.lattice_generations > 0).then(|| design.row_frequencies(library));
+    let forces = Forces::new(objective)?;
     // Columns with the same window size share one window (built when first needed).
     let mut window: Option<(usize, Window)> = None;
     for &column in columns {
@@ -479,7 +480,7 @@ pub fn bake_columns(
         optimize_column(
             window,
             column,
-            &Forces::new(objective, column)?,
+            &forces,
             params,
             row_shares.is_some().then_some(&slot_shares[..]),
             needs_lower.then_some(&lower[..]),
@@ -569,18 +570,18 @@ fn check(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
     Ok(())
 }
 
-/// The optimizer state of one objective.
+/// The optimizer state of one objective (for every column: the GBN kernel width is looked up
+/// per column).
 enum Forces {
-    Gbn { sigma_factor: f64, step: f64, final_step_ratio: f64 },
+    Gbn { sigma: KernelWidth, step: f64, final_step_ratio: f64 },
     Pcf { forces: PairForces, step: f64 },
 }
 
 impl Forces {
-    /// The optimizer of `objective` for rank-range column `column`.
-    fn new(objective: &Objective, column: usize) -> Result<Forces, BakeError> {
+    fn new(objective: &Objective) -> Result<Forces, BakeError> {
         Ok(match objective {
             &Objective::Gbn { ref sigma, step, final_step_ratio } => {
-                Forces::Gbn { sigma_factor: sigma.at(column), step, final_step_ratio }
+                Forces::Gbn { sigma: sigma.clone(), step, final_step_ratio }
             }
             Objective::Pcf { target, cutoff, step } => {
                 Forces::Pcf { forces: PairForces::new(target, *cutoff)?, step: *step }
@@ -591,9 +592,11 @@ impl Forces {
         })
     }
 
-    /// Forces at `points` (torus units, mean spacing `spacing`), g counted around `mask`.
+    /// Forces at `points` (torus units, mean spacing `spacing`) of rank-range column
+    /// `column`, g counted around `mask`.
     fn compute(
         &self,
+        column: usize,
         grid: &mut TorusGrid,
         points: &[DVec2],
         spacing: f64,
@@ -601,8 +604,8 @@ impl Forces {
         out: &mut Vec<DVec2>,
     ) {
         match self {
-            Forces::Gbn { sigma_factor, .. } => {
-                let sigma = sigma_factor * spacing;
+            Forces::Gbn { sigma, .. } => {
+                let sigma = sigma.at(column) * spacing;
                 grid.rebuild(points, KERNEL_CUTOFF_SIGMAS * sigma);
                 gbn_forces(grid, sigma, out);
             }
@@ -613,12 +616,12 @@ impl Forces {
         }
     }
 
-    /// The factor turning iteration `t`'s mean slot forces into moves (torus units), given
-    /// the RMS force over the counted points.
-    fn step(&self, t: usize, iterations: usize, spacing: f64, rms: f64) -> f64 {
+    /// The factor turning iteration `t`'s mean slot forces into moves (torus units) in
+    /// column `column`, given the RMS force over the counted points.
+    fn step(&self, column: usize, t: usize, iterations: usize, spacing: f64, rms: f64) -> f64 {
         match *self {
-            Forces::Gbn { sigma_factor, step, final_step_ratio } => {
-                GbnParams { iterations, sigma_factor, step, final_step_ratio }.step_at(t)
+            Forces::Gbn { ref sigma, step, final_step_ratio } => {
+                GbnParams { iterations, sigma_factor: sigma.at(column), step, final_step_ratio }.step_at(t)
             }
             Forces::Pcf { step, .. } => {
                 if rms > 0.0 && rms.is_finite() {
@@ -790,7 +793,7 @@ fn optimize_column(
                 *g += if s % column < below { 2.0 * *h } else { *h };
             }
         }
-        forces_of.compute(&mut grid, &points, spacing, &mask, &mut forces);
+        forces_of.compute(column, &mut grid, &points, spacing, &mask, &mut forces);
         sum.fill(DVec2::ZERO);
         count.fill(0);
         let mut squares = 0.0;
@@ -823,7 +826,7 @@ fn optimize_column(
                     });
                 }
                 let at = window.spacing_at(rho) * scale;
-                forces_of.compute(&mut grid, &between_points, at, &between_mask, &mut between_forces);
+                forces_of.compute(column, &mut grid, &between_points, at, &between_mask, &mut between_forces);
                 for ((&(slot, weight), &force), &inner) in
                     between_slots.iter().zip(&between_forces).zip(&between_mask)
                 {
@@ -836,7 +839,7 @@ fn optimize_column(
         let rms = (squares / counted.max(1) as f64).sqrt();
         // Moves in torus units, turned into window units below; a slot moves by its mean
         // force over its points and the weighted configurations.
-        let s = forces_of.step(t, params.iterations, spacing, rms);
+        let s = forces_of.step(column, t, params.iterations, spacing, rms);
         for ((((o, &f), &c), &start), &g) in
             offsets.iter_mut().zip(&sum).zip(&count).zip(starts).zip(&guard_moves)
         {

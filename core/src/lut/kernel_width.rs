@@ -26,7 +26,7 @@ pub struct KernelWidth {
 #[derive(Debug, PartialEq, thiserror::Error)]
 pub enum KernelWidthError {
     /// A σ is not a number in [MIN, MAX].
-    #[error("kernel width {0:?} is not a number in [0.1, 2] mean spacings")]
+    #[error("kernel width {0:?} is not a number in [{min}, {max}] mean spacings", min = KernelWidth::MIN, max = KernelWidth::MAX)]
     Width(String),
     /// A knot is not `COLUMN:SIGMA` with a column ≥ 1.
     #[error("knot {0:?} is not COLUMN:SIGMA with a column of at least 1")]
