@@ -561,16 +561,26 @@ fn the_domain_edge_is_neither_depleted_nor_short_with_a_table() {
     let s = Sampler::new(lib).unwrap();
     let lut = crate::lut::shipped::load("blue", lib).unwrap();
     let constant = Procedural::Constant(1.0);
-    for n in [10_000, 100_000] {
-        let out = s.sample(&constant, lut, &Request::count(n)).unwrap();
-        assert_eq!(out.summary.stats.passes, 1, "{n}: walks");
-        let got = out.samples.len();
-        let b = 0.5 / (got as f64).sqrt();
-        let band = 1.0 - (1.0 - 2.0 * b) * (1.0 - 2.0 * b);
-        let ratio =
-            band_ratio(&out.samples, got, 1.0, band, |p| p.min_element() < b || p.max_element() > 1.0 - b);
-        assert!((0.95..=1.05).contains(&ratio), "{n}: edge band ratio {ratio:.4}");
-        assert!(out.samples.iter().all(|x| Domain::UNIT.contains(x.position)));
+    // The band holds about 200 samples at 10⁴ (count noise ±7 % for one realization; measured
+    // over 12 seeds: 0.93–1.06 with `blue`), so the ratio pools several root seeds: 16 at 10⁴,
+    // 2 at 10⁵ (about 3 200 and 1 260 band samples, noise ±2–3 %).
+    for (n, seeds) in [(10_000, 16), (100_000, 2)] {
+        let (mut inside, mut expected) = (0.0, 0.0);
+        for seed in 1..=seeds {
+            let out = s.sample(&constant, lut, &Request { seed, ..Request::count(n) }).unwrap();
+            assert_eq!(out.summary.stats.passes, 1, "{n}, seed {seed}: walks");
+            let got = out.samples.len();
+            let b = 0.5 / (got as f64).sqrt();
+            let band = 1.0 - (1.0 - 2.0 * b) * (1.0 - 2.0 * b);
+            let ratio = band_ratio(&out.samples, got, 1.0, band, |p| {
+                p.min_element() < b || p.max_element() > 1.0 - b
+            });
+            inside += ratio * got as f64 * band;
+            expected += got as f64 * band;
+            assert!(out.samples.iter().all(|x| Domain::UNIT.contains(x.position)));
+        }
+        let ratio = inside / expected;
+        assert!((0.95..=1.05).contains(&ratio), "{n}: edge band ratio {ratio:.4} over {seeds} seeds");
     }
     // Control: the left half of a 2:1 image dense, the right half white. The domain's left
     // edge (x = 0) is extended, the internal edge (x = 0.5) is not.

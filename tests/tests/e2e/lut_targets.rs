@@ -1,7 +1,7 @@
 //! The shipped offset tables against the issue-5 targets (METRICS.md protocol).
 //!
-//! Representative checks run in CI (the blue table's P_low and peak at rank ranges r = 1 and
-//! 18, the step table's bands at r = 1 and 27, the camera density error); the whole set is `#[ignore]` (minutes in release):
+//! Representative checks run in CI (every blue-noise target of the blue table at rank ranges
+//! r = 1 and 18, the step table's bands at r = 1 and 27, the camera density error); the whole set is `#[ignore]` (minutes in release):
 //! `cargo test --release -p trihex-tests --test e2e lut_targets -- --include-ignored --nocapture`.
 //!
 //! Protocol: uniform windows of N ≈ 4096 points sampled through the table exactly at one
@@ -107,23 +107,24 @@ fn blue() -> &'static trihex::lut::OffsetLut {
     shipped::load("blue", default_library()).expect("the shipped blue table")
 }
 
-/// P_low and the radial peak at r = 1 (the fewest points per parent, the hardest column to
-/// fit) and r = 18 (the radial curve's ±0.3 is not met yet: see the ignored test below).
+/// Every blue-noise target (P_low, the radial peak, the radial curve within ±0.3 of the GBN
+/// optimizer's) at r = 1 (the fewest points per parent, the hardest column to fit) and r = 18
+/// (measured: largest deviation 0.26 at both, since the per-column kernel width).
 #[test]
-fn blue_table_meets_the_low_frequency_and_peak_targets_at_r1_and_r18_and_centroids_do_not() {
+fn blue_table_meets_the_blue_noise_targets_at_r1_and_r18_and_centroids_do_not() {
     let reference = gbn();
     let failures: Vec<String> = [1, 18]
         .into_iter()
-        .flat_map(|r| blue_failures(&column_quality(&blue(), r), &reference, false))
+        .flat_map(|r| blue_failures(&column_quality(&blue(), r), &reference, true))
         .collect();
     assert!(failures.is_empty(), "{failures:?}");
     // Control: tile centroids at the same column fail (measured P_low 0.20, peak 1.24).
     let centroids = CentroidOffsets::new(default_library());
-    assert!(!blue_failures(&column_quality(&centroids, 18), &reference, false).is_empty());
+    assert!(!blue_failures(&column_quality(&centroids, 18), &reference, true).is_empty());
 }
 
-/// P_low and the radial peak at every rank range of the issue (met since the low columns'
-/// windows hold 320 000 points: r = 1 P_low 0.0061, peak 2.62; r = 9 peak 2.68).
+/// P_low and the radial peak at every rank range of the issue (measured: P_low 0.0067–0.0123,
+/// peaks 2.88 at r = 36, still the σ = 0.7 bake, and 3.74–3.91 at r = 1, 9, 18, 27).
 #[test]
 #[ignore = "minutes: every rank range"]
 fn blue_table_meets_the_low_frequency_and_peak_targets_at_every_rank_range() {
@@ -136,7 +137,7 @@ fn blue_table_meets_the_low_frequency_and_peak_targets_at_every_rank_range() {
 }
 
 #[test]
-#[ignore = "minutes, and open: the radial curve is not within ±0.3 of GBN's at every rank range"]
+#[ignore = "minutes, and open: r = 36 (not re-baked with its own kernel width yet) deviates 0.91"]
 fn blue_table_meets_the_blue_noise_targets_at_every_rank_range() {
     let reference_sets = gbn_sets();
     let reference = quality(0, &reference_sets, 3.0);
