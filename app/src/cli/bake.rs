@@ -83,12 +83,17 @@ pub struct Args {
     /// Descent iterations per column, overriding the --quick/full value.
     #[arg(long, value_name = "N")]
     iterations: Option<usize>,
-    /// Watch the tiling's hex lattices for Bragg peaks at every peak check and push down
-    /// every one above the target power: 1 the parents' hexes, 2 also the grandparents', 3
-    /// also the great-grandparents' (0, the default, watches none). Slower per column; see
-    /// README.
+    /// Watch the tiling's hex lattices for Bragg peaks at every iteration and push down
+    /// every reciprocal vector above --lattice-target: 1 the parents' hexes, 2 also the
+    /// grandparents', 3 also the great-grandparents' (0, the default, watches none). Slower
+    /// per column; see README.
     #[arg(long, value_name = "GENERATIONS", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=3))]
     lattice_guard: u32,
+    /// With --lattice-guard: the power (over the bake window's points, in [1e-4, 1e4]) every
+    /// watched vector is pushed down to. N uniform samples show about N / (the window's points)
+    /// times it there, so a lower target keeps larger sample sets clean. Default 4.
+    #[arg(long, value_name = "P")]
+    lattice_target: Option<f64>,
     /// Also optimize each column c for K fractional rank ranges between c − 1 and c (at
     /// c − 1 + k/(K + 1)), where the sampler interpolates the two columns' offsets and
     /// dithers the last rank: 0, the default, optimizes the integer ranges only. About
@@ -139,6 +144,12 @@ pub fn run(args: &Args) -> Result<()> {
         params.iterations = iterations;
     }
     params.lattice_generations = args.lattice_guard;
+    if let Some(target) = args.lattice_target {
+        if args.lattice_guard == 0 {
+            bail!("--lattice-target {target}: needs --lattice-guard 1, 2 or 3");
+        }
+        params.lattice_target = target;
+    }
     params.between = args.between;
     params.between_weight = args.between_weight;
     let lib = args.tiling.library()?;

@@ -21,7 +21,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use super::kernel_width::KernelWidth;
 use super::key::KeyDesign;
 use super::lattice_guard::{LatticeGuard, WatchedLattice};
-use super::peaks::PeakGuard;
+use super::peaks::{PeakGuard, TARGET_POWER};
 use super::table::{
     LutMeta, MAX_STEPS, OffsetLut, TableError, column1_starts, entries_per_row, entry, quantum,
 };
@@ -128,7 +128,7 @@ pub struct BakeParams {
     /// Suppress spurious spectral peaks during the descent ([`super::peaks::PeakGuard`]),
     /// detecting them every this many iterations; 0 turns the guard off.
     pub peak_check_every: usize,
-    /// Hex lattices watched ([`super::lattice_guard::LatticeGuard`]) at every peak check,
+    /// Hex lattices watched ([`super::lattice_guard::LatticeGuard`]) at every iteration,
     /// counted upward from the children: 0 none, 1 the parents' hexes, 2 also the
     /// grandparents', 3 also the great-grandparents' (the reciprocal lattice of the highest
     /// contains those of the others, so it alone is watched). The tiling's structure puts
@@ -137,8 +137,14 @@ pub struct BakeParams {
     /// each too weak in a detection square to be found, but coherent over every window.
     /// Every reciprocal vector between 0.5 and 3 √n is measured, weighted by the rows' shares
     /// of the whole tiling, in the column and halfway to the column below.
-    /// At most [`MAX_LATTICE_GENERATIONS`]; needs `peak_check_every` > 0 (refused otherwise).
+    /// At most [`MAX_LATTICE_GENERATIONS`].
     pub lattice_generations: u32,
+    /// The power (|S|²/n over the window's counted points, weighted by the rows' shares)
+    /// the lattice guard pushes every watched vector down to, when `lattice_generations` > 0.
+    /// Since the shares make S the whole tiling's coherent sum, N uniform samples show about
+    /// N/n times this at those vectors (n: the window's counted points). Default
+    /// [`super::peaks::TARGET_POWER`]; finite and in [10⁻⁴, 10⁴].
+    pub lattice_target: f64,
     /// Fractional rank ranges c − 1 + k/(K + 1), k = 1 … K, optimized with column c besides
     /// c itself (K = `between`; 0: column c alone). At those ranges the sampler emits ranks
     /// below c − 1 at offsets interpolated between the two columns and rank c − 1 for the
@@ -166,6 +172,7 @@ impl BakeParams {
             min_count: 1,
             peak_check_every: 10,
             lattice_generations: 0,
+            lattice_target: TARGET_POWER,
             between: 0,
             between_weight: 1.0,
             seed,
@@ -183,7 +190,8 @@ impl BakeParams {
     }
 
     /// One line for the file's metadata (`lattice_generations` and `between` only when not
-    /// 0, so files baked before they existed keep their bytes).
+    /// 0, `lattice_target` only with the guard and when not the default, so files baked
+    /// before they existed keep their bytes).
     pub fn describe(&self) -> String {
         let mut line = format!(
             "parents={} min_points={} iterations={} margin={} min_count={} peak_check_every={}",
@@ -196,6 +204,9 @@ impl BakeParams {
         );
         if self.lattice_generations > 0 {
             line.push_str(&format!(" lattice_generations={}", self.lattice_generations));
+            if self.lattice_target != TARGET_POWER {
+                line.push_str(&format!(" lattice_target={}", self.lattice_target));
+            }
         }
         if self.between > 0 {
             line.push_str(&format!(" between={} between_weight={}", self.between, self.between_weight));
@@ -538,15 +549,11 @@ fn check(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
     if params.lattice_generations > MAX_LATTICE_GENERATIONS {
         return bad("lattice_generations", f64::from(params.lattice_generations), "0 to 3");
     }
-    if params.lattice_generations > 0 && params.peak_check_every == 0 {
-        return bad(
-            "lattice_generations",
-            f64::from(params.lattice_generations),
-            "0 when the peak guard is off",
-        );
-    }
     if params.between > MAX_BETWEEN {
         return bad("between", f64::from(params.between), "0 to 7");
+    }
+    if !(params.lattice_target.is_finite() && (1e-4..=1e4).contains(&params.lattice_target)) {
+        return bad("lattice_target", params.lattice_target, "in [1e-4, 1e4]");
     }
     if !(params.between_weight.is_finite() && params.between_weight > 0.0 && params.between_weight <= 16.0) {
         return bad("between_weight", params.between_weight, "in (0, 16]");
@@ -767,9 +774,10 @@ fn optimize_column(
         if let (Some(watched), Some(shares)) = (&watched, slot_shares) {
             lattice_guard
                 .get_or_insert_with(|| {
-                    LatticeGuard::new(std::slice::from_ref(watched), &points, &mask, slot_of, Some(shares))
+                    let watched = std::slice::from_ref(watched);
+                    LatticeGuard::new(watched, &points, &mask, slot_of, Some(shares), params.lattice_target)
                 })
-                .suppress(&points, &mut guard_moves, check);
+                .suppress(&points, &mut guard_moves);
         }
         if let (Some(watched), Some((_, lower))) = (&watched, halfway) {
             let below = column - 1;
@@ -785,9 +793,10 @@ fn optimize_column(
             halfway_guard
                 .get_or_insert_with(|| {
                     let watched = std::slice::from_ref(watched);
-                    LatticeGuard::new(watched, &halfway_points, &mask, slot_of, Some(&halfway_shares))
+                    let (shares, target) = (Some(halfway_shares.as_slice()), params.lattice_target);
+                    LatticeGuard::new(watched, &halfway_points, &mask, slot_of, shares, target)
                 })
-                .suppress(&halfway_points, &mut halfway_moves, check);
+                .suppress(&halfway_points, &mut halfway_moves);
             // The entry move that makes the halfway points move as the guard asks.
             for (s, (g, h)) in guard_moves.iter_mut().zip(&halfway_moves).enumerate() {
                 *g += if s % column < below { 2.0 * *h } else { *h };

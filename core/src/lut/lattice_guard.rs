@@ -6,10 +6,10 @@
 //! reciprocal lattices of the parents' and the grandparents' hexes (integer coordinates, see
 //! `tiling::variant_study::peaks_on_hex_lattices`), at powers (amplitude 0.05–0.07) far below
 //! what [`super::peaks::PeakGuard`]'s detection square can tell from noise. Their places are
-//! known in advance, so [`LatticeGuard`] watches them: at every full check it measures every
-//! reciprocal vector g of each watched lattice in a band of |g|, and each iteration it pushes
-//! down those above [`TARGET_POWER`] with the same damped first-order (Polyak) step as the
-//! peak guard.
+//! known in advance, so [`LatticeGuard`] watches them: each iteration it measures every
+//! reciprocal vector g of each watched lattice in a band of |g| and pushes
+//! down those above its target (by default [`TARGET_POWER`]) with the same damped first-order
+//! (Polyak) step as the peak guard.
 //!
 //! # Why it is cheap: classes
 //!
@@ -23,10 +23,12 @@
 //! lattice of that level (measured: `position_key_slots_are_classes_of_three_generations_of_lattices`;
 //! one level further up, a slot's points are not congruent). So the sums run over the slots
 //! present instead of over the points (about 5× fewer at 4 points per parent). In
-//! lattice coordinates u = (b1·x, b2·x) the phase of g = m1·b1 + m2·b2 is m·u, so every
-//! class's phases for all g come from two complex powers, z1^m1·z2^m2 (one complex product per
-//! class and vector instead of a `sin_cos` per point), and a full check is one weighted
-//! periodogram of the classes' lattice coordinates.
+//! lattice coordinates u = (b1·x, b2·x) the phase of g = m1·b1 + m2·b2 is m·u, so S at every
+//! vector of the band is one type-1 non-uniform FFT of the classes' lattice coordinates on
+//! the integer frequencies m (`crate::spectrum::nufft`, a grid of a few hundred cells a side),
+//! and the moves of all the classes for all the vectors are two type-2 transforms: each
+//! iteration measures every vector of the band, whatever the number above the target, at a
+//! cost of a few hundred operations per class.
 //!
 //! # The step
 //!
@@ -38,25 +40,24 @@
 //! is (4π/n)²·|g|²·(|S|²·Σw² − Re(S̄²·T))/2 with T = Σ_c w_c²·e^{−4πi g·x_c}, accumulated
 //! beside S.
 //!
+//! The transforms' error is ≈ 10⁻⁷ of the white-noise level of S (`nufft`'s module docs), far
+//! below any power that matters here.
+//!
 //! Units: torus units for points and moves, cycles per torus unit for wave vectors; powers as
-//! in [`super::peaks`]. Sums run in fixed blocks of classes, reduced in order: the result is
-//! bit-identical for any thread count.
+//! in [`super::peaks`]. The transforms are bit-identical for any thread count, and so is the
+//! guard.
 
 use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use super::peaks::{DAMPING, TARGET_POWER};
+use super::peaks::DAMPING;
+#[cfg(test)]
+use super::peaks::TARGET_POWER;
 use crate::DVec2;
 use crate::optimize::torus_grid::{wrap_point, wrap_unit};
-use crate::spectrum::weighted_periodogram;
-
-/// Classes per block of the sums (fixed, so the sums are the same for any thread count).
-const BLOCK: usize = 256;
-
-/// Interleaved partial sums per block (independent accumulators the compiler can keep in
-/// vector registers).
-const LANES: usize = 4;
+use crate::spectrum::C64;
+use crate::spectrum::nufft::{nufft_half_into, nufft_type2_half};
 
 /// Resolution of the lattice coordinates (mod 1) that decide whether two points are congruent:
 /// 2⁻³⁰ ≈ 10⁻⁹, far above the rounding of the coordinates (≈ 10⁻¹³) and far below any real
@@ -87,14 +88,17 @@ impl WatchedLattice {
     }
 }
 
-/// One watched lattice with its reciprocal basis and the vectors currently pushed down.
+/// One watched lattice with its reciprocal basis and its band of vectors.
 #[derive(Clone, Debug)]
 struct Watch {
-    lattice: WatchedLattice,
     /// Reciprocal basis b1, b2 (cycles per torus unit).
     reciprocal: [DVec2; 2],
-    /// Integer coordinates (m1, m2) of the vectors above the target at the last full check and
-    /// not brought down to it since: one of each ±m pair, m1 ≥ 0.
+    /// Largest |m1|, |m2| in the band: the transforms' K.
+    kmax: usize,
+    /// The band: integer coordinates (m1, m2) of its vectors, one of each ±m pair (m1 > 0, or
+    /// m1 = 0 < m2), with their half-plane index for K = `kmax`.
+    band: Vec<([i32; 2], usize)>,
+    /// The vectors found above the target at the last measurement (and pushed down by it).
     active: Vec<[i32; 2]>,
 }
 
@@ -108,17 +112,22 @@ pub struct LatticeGuard {
     slot: Vec<usize>,
     /// Per class: its weight, its number of counted points unless `slot_weights` said otherwise.
     weight: Vec<f64>,
+    /// Per class: weight².
+    weight_sq: Vec<f64>,
     /// Σ weight: the number of counted points, n (0 if no weight is positive).
     total: f64,
     /// Σ weight².
     total_sq: f64,
+    /// The power (|S|²/n) every watched vector is pushed down to.
+    target: f64,
 }
 
 impl LatticeGuard {
     /// A guard of `lattices` (degenerate ones, or with an empty band, are ignored) for the
-    /// counted (`mask`) `points`, point i moving with table entry `slot_of(i)`. The classes
-    /// are taken from these positions: the guard assumes every later position set moves each
-    /// slot's points by one common offset, as a table does.
+    /// counted points (`mask`) of `points`, each moving with table entry `slot_of(index)`,
+    /// pushing every watched vector down to power `target` (> 0; [`TARGET_POWER`] is the
+    /// peak guard's). The classes are taken from these positions: the guard assumes every
+    /// later position set moves each slot's points by one common offset, as a table does.
     ///
     /// `slot_weights`: None weighs every point by 1 (the spectrum of these points). Some(w)
     /// gives slot s the total weight `w[s]` instead, shared by its classes in proportion to
@@ -133,13 +142,13 @@ impl LatticeGuard {
         mask: &[bool],
         slot_of: impl Fn(usize) -> usize,
         slot_weights: Option<&[f64]>,
+        target: f64,
     ) -> LatticeGuard {
         let watches: Vec<Watch> = lattices
             .iter()
             .filter(|l| l.k_hi > l.k_lo.max(0.0) && l.k_hi.is_finite())
-            .filter_map(|l| {
-                l.reciprocal().map(|reciprocal| Watch { lattice: *l, reciprocal, active: Vec::new() })
-            })
+            .filter_map(|l| l.reciprocal().map(|reciprocal| Watch::new(l, reciprocal)))
+            .filter(|w| !w.band.is_empty())
             .collect();
         let congruence =
             |t: f64| (wrap_unit(t) * CONGRUENCE_STEPS).round().rem_euclid(CONGRUENCE_STEPS) as u64;
@@ -149,8 +158,10 @@ impl LatticeGuard {
             representative: Vec::new(),
             slot: Vec::new(),
             weight: Vec::new(),
+            weight_sq: Vec::new(),
             total: 0.0,
             total_sq: 0.0,
+            target,
         };
         for (i, p) in points.iter().enumerate().filter(|&(i, _)| mask[i]) {
             let key: Vec<u64> =
@@ -177,8 +188,9 @@ impl LatticeGuard {
             let scale = if sum > 0.0 && sum.is_finite() { counted / sum } else { 0.0 };
             guard.weight.iter_mut().for_each(|w| *w *= scale);
         }
+        guard.weight_sq = guard.weight.iter().map(|w| w * w).collect();
         guard.total = guard.weight.iter().sum();
-        guard.total_sq = guard.weight.iter().map(|w| w * w).sum();
+        guard.total_sq = guard.weight_sq.iter().sum();
         guard
     }
 
@@ -187,18 +199,17 @@ impl LatticeGuard {
         self.weight.len()
     }
 
-    /// The vectors pushed down at present: found above [`TARGET_POWER`] at the last full
-    /// check and not brought down to it since (cycles per torus unit, one of each ±g pair).
+    /// The vectors found above the target at the last [`LatticeGuard::suppress`] (cycles per
+    /// torus unit, one of each ±g pair).
     pub fn active(&self) -> Vec<DVec2> {
         self.watches.iter().flat_map(|w| w.active.iter().map(|m| vector(w.reciprocal, *m))).collect()
     }
 
-    /// Adds to `moves[slot]` (torus units) the damped first-order step that brings every
-    /// active vector whose power over the counted points exceeds [`TARGET_POWER`] down to it;
-    /// those at or below it leave the active set. With `full`, every vector of every watched
-    /// band is measured first and the active sets renewed. `points` are the positions of
-    /// [`LatticeGuard::new`]'s points now. Returns the largest power measured before the step.
-    pub fn suppress(&mut self, points: &[DVec2], moves: &mut [DVec2], full: bool) -> f64 {
+    /// Measures every vector of every watched band and adds to `moves[slot]` (torus units)
+    /// the damped first-order step that brings each one above the target down to it.
+    /// `points` are the positions of [`LatticeGuard::new`]'s points now. Returns the largest
+    /// power measured before the step.
+    pub fn suppress(&mut self, points: &[DVec2], moves: &mut [DVec2]) -> f64 {
         if self.total == 0.0 {
             return 0.0;
         }
@@ -210,217 +221,92 @@ impl LatticeGuard {
                 .par_iter()
                 .map(|&i| wrap_point(DVec2::new(b1.dot(points[i]), b2.dot(points[i]))))
                 .collect();
-            if full {
-                self.renew(w, &u);
-            }
             worst = worst.max(self.push_down(w, &u, moves));
         }
         worst
     }
 
-    /// Renews watch `w`'s active set from the weighted periodogram of the classes' lattice
-    /// coordinates `u` (the power at g = m1·b1 + m2·b2 is the periodogram of u at m).
-    fn renew(&mut self, w: usize, u: &[DVec2]) {
-        let watch = &self.watches[w];
-        let [a1, a2] = watch.lattice.basis;
-        // |m|² = (g·a1)² + (g·a2)² ≤ (|a1|² + |a2|²)·|g|².
-        let kmax = (watch.lattice.k_hi * (a1.length_squared() + a2.length_squared()).sqrt()).ceil() as usize;
-        let power = weighted_periodogram(u, &self.weight, kmax);
-        let (k_lo, k_hi, reciprocal) = (watch.lattice.k_lo, watch.lattice.k_hi, watch.reciprocal);
-        let active: Vec<[i32; 2]> = power
-            .iter()
-            .filter(|&(m1, m2, p)| p > TARGET_POWER && (m1 > 0 || (m1 == 0 && m2 > 0)))
-            .map(|(m1, m2, _)| [m1 as i32, m2 as i32])
-            .filter(|m| {
-                let len = vector(reciprocal, *m).length();
-                len > k_lo && len <= k_hi
-            })
-            .collect();
-        self.watches[w].active = active;
-    }
-
-    /// Measures watch `w`'s active vectors, drops those at or below the target and adds the
-    /// steps of the others to `moves`. `u`: the classes' lattice coordinates. Returns the
-    /// largest power measured.
+    /// Measures watch `w`'s band, records the vectors above the target as active and adds
+    /// their steps to `moves`. `u`: the classes' lattice coordinates. Returns the largest
+    /// power measured.
     fn push_down(&mut self, w: usize, u: &[DVec2], moves: &mut [DVec2]) -> f64 {
         let watch = &self.watches[w];
-        if watch.active.is_empty() {
-            return 0.0;
+        let kmax = watch.kmax;
+        let half = (kmax + 1) * (2 * kmax + 1);
+        let zero = C64::new(0.0, 0.0);
+        // S(m) = Σ_c w_c·e^{−2πi m·u_c} and T(m) = Σ_c w_c²·e^{−4πi m·u_c} (step 2).
+        let mut s = vec![zero; half];
+        let mut t = vec![zero; half];
+        let mut scratch = Vec::new();
+        nufft_half_into(u, Some(&self.weight), kmax, 1.0, &mut scratch, &mut s, |d, f| *d = f);
+        nufft_half_into(u, Some(&self.weight_sq), kmax, 2.0, &mut scratch, &mut t, |d, f| *d = f);
+        let n = self.total;
+        let scale = 2.0 * std::f64::consts::TAU / n;
+        let mut worst = 0.0f64;
+        let mut active = Vec::new();
+        // Per vector above the target, the x and y parts of c_g·S̄_g, c = η·(4π/n)·g.
+        let (mut bx, mut by) = (vec![zero; half], vec![zero; half]);
+        for &(m, i) in &watch.band {
+            let (sg, tg) = (s[i], t[i]);
+            let s2 = sg.norm_sqr();
+            let power = s2 / n;
+            worst = worst.max(power);
+            if power <= self.target {
+                continue;
+            }
+            active.push(m);
+            let g = vector(watch.reciprocal, m);
+            // Re(S̄²·T).
+            let re_s2t = (sg.conj() * sg.conj() * tg).re;
+            let norm = scale * scale * g.length_squared() * 0.5 * (s2 * self.total_sq - re_s2t);
+            if norm > 0.0 && norm.is_finite() {
+                let c = g * (DAMPING * (power - self.target) / norm * scale);
+                bx[i] = sg.conj() * c.x;
+                by[i] = sg.conj() * c.y;
+            }
         }
-        let powers = Powers::new(&watch.active);
-        let weight = &self.weight;
-        // Pass 1: S(g) and T(g) per block of classes, summed in block order.
-        let partial: Vec<Vec<[f64; 4]>> =
-            u.par_chunks(BLOCK).zip(weight.par_chunks(BLOCK)).map(|(u, w)| powers.sums(u, w)).collect();
-        let mut sums = vec![[0.0; 4]; watch.active.len()];
-        for block in &partial {
-            for (s, b) in sums.iter_mut().zip(block) {
-                for (x, y) in s.iter_mut().zip(b) {
-                    *x += y;
+        if !active.is_empty() {
+            // Each class's move −w_c·Σ_g c_g·Im(S̄_g·e^{−2πi m_g·u_c}).
+            let fx = nufft_type2_half(u, &bx, kmax);
+            let fy = nufft_type2_half(u, &by, kmax);
+            for (((x, y), &weight), &slot) in fx.iter().zip(&fy).zip(&self.weight).zip(&self.slot) {
+                moves[slot] -= DVec2::new(x.im, y.im) * weight;
+            }
+        }
+        self.watches[w].active = active;
+        worst
+    }
+}
+
+impl Watch {
+    /// The band of `lattice` (reciprocal basis `reciprocal`): every m with k_lo < |g| ≤ k_hi.
+    fn new(lattice: &WatchedLattice, reciprocal: [DVec2; 2]) -> Watch {
+        let [a1, a2] = lattice.basis;
+        // |m_i| = |g·a_i| ≤ |g|·|a_i|.
+        let bound = (lattice.k_hi * a1.length().max(a2.length())).ceil() as i32;
+        let mut ms = Vec::new();
+        for m1 in 0..=bound {
+            for m2 in -bound..=bound {
+                if m1 == 0 && m2 <= 0 {
+                    continue;
+                }
+                let len = vector(reciprocal, [m1, m2]).length();
+                if len > lattice.k_lo && len <= lattice.k_hi {
+                    ms.push([m1, m2]);
                 }
             }
         }
-        let n = self.total;
-        let tau = std::f64::consts::TAU;
-        let mut worst = 0.0f64;
-        let mut kept = Vec::new();
-        // The kept vectors with a finite step, and per one: c = η·(4π/n)·g, and S.
-        let mut stepped = Vec::new();
-        let mut steps: Vec<(DVec2, [f64; 2])> = Vec::new();
-        for (&m, s) in watch.active.iter().zip(&sums) {
-            let [s_re, s_im, t_re, t_im] = *s;
-            let s2 = s_re * s_re + s_im * s_im;
-            let power = s2 / n;
-            worst = worst.max(power);
-            if power <= TARGET_POWER {
-                continue;
-            }
-            kept.push(m);
-            let g = vector(watch.reciprocal, m);
-            // Re(S̄²·T) with S̄² = (s_re² − s_im²) − 2i·s_re·s_im.
-            let re_s2t = (s_re * s_re - s_im * s_im) * t_re + 2.0 * s_re * s_im * t_im;
-            let scale = 2.0 * tau / n;
-            let norm = scale * scale * g.length_squared() * 0.5 * (s2 * self.total_sq - re_s2t);
-            if norm > 0.0 && norm.is_finite() {
-                let eta = DAMPING * (power - TARGET_POWER) / norm;
-                stepped.push(m);
-                steps.push((g * (eta * scale), [s_re, s_im]));
-            }
-        }
-        if !steps.is_empty() {
-            // Pass 2: each class's move −Σ_g c_g·Im(S̄_g·e_c(g)), times its weight.
-            let step_powers = Powers::new(&stepped);
-            let gradient: Vec<DVec2> = u
-                .par_chunks(BLOCK)
-                .zip(weight.par_chunks(BLOCK))
-                .flat_map_iter(|(u, w)| step_powers.gradient(u, w, &steps))
-                .collect();
-            for (g, &slot) in gradient.iter().zip(&self.slot) {
-                moves[slot] -= *g;
-            }
-        }
-        self.watches[w].active = kept;
-        worst
+        let kmax =
+            ms.iter().map(|m| m[0].unsigned_abs().max(m[1].unsigned_abs()) as usize).max().unwrap_or(0);
+        let k = kmax as i32;
+        let band = ms.into_iter().map(|m| (m, (m[0] * (2 * k + 1) + m[1] + k) as usize)).collect();
+        Watch { reciprocal, kmax, band, active: Vec::new() }
     }
 }
 
 /// The vector m1·b1 + m2·b2.
 fn vector([b1, b2]: [DVec2; 2], [m1, m2]: [i32; 2]) -> DVec2 {
     b1 * f64::from(m1) + b2 * f64::from(m2)
-}
-
-/// The set of integer vectors m whose phase factors e^{−2πi m·u} = z1^m1·z2^m2 are evaluated
-/// for a block of classes from tables of powers of z1 and z2.
-struct Powers<'a> {
-    vectors: &'a [[i32; 2]],
-    /// Largest m1 (≥ 0 by the canonical half plane) and largest |m2|.
-    m1_max: usize,
-    m2_max: usize,
-}
-
-impl<'a> Powers<'a> {
-    fn new(vectors: &'a [[i32; 2]]) -> Powers<'a> {
-        let m1_max = vectors.iter().map(|m| m[0].unsigned_abs() as usize).max().unwrap_or(0);
-        let m2_max = vectors.iter().map(|m| m[1].unsigned_abs() as usize).max().unwrap_or(0);
-        Powers { vectors, m1_max, m2_max }
-    }
-
-    /// Tables for one block (u: lattice coordinates): per power p of z1 (p ∈ [0, m1_max]) and
-    /// of z2 (p ∈ [−m2_max, m2_max]) the values for every class of the block, as (re, im)
-    /// rows of the block's length. z^p by repeated products (|z| = 1 to within a few ulp per
-    /// factor: a few hundred factors at most).
-    fn tables(&self, u: &[DVec2]) -> (Vec<f64>, Vec<f64>) {
-        let len = u.len();
-        let tau = std::f64::consts::TAU;
-        let mut z1 = vec![0.0; 2 * len * (self.m1_max + 1)];
-        let mut z2 = vec![0.0; 2 * len * (2 * self.m2_max + 1)];
-        for (c, p) in u.iter().enumerate() {
-            let (s1, c1) = (tau * p.x).sin_cos();
-            let (s2, c2) = (tau * p.y).sin_cos();
-            // e^{−iθ} = cos θ − i sin θ.
-            let fill = |table: &mut [f64], row0: usize, count: usize, step: (f64, f64), dir: isize| {
-                let (mut re, mut im) = (1.0, 0.0);
-                for k in 0..=count {
-                    let row = (row0 as isize + dir * k as isize) as usize;
-                    table[2 * row * len + c] = re;
-                    table[(2 * row + 1) * len + c] = im;
-                    (re, im) = (re * step.0 - im * step.1, re * step.1 + im * step.0);
-                }
-            };
-            fill(&mut z1, 0, self.m1_max, (c1, -s1), 1);
-            fill(&mut z2, self.m2_max, self.m2_max, (c2, -s2), 1);
-            fill(&mut z2, self.m2_max, self.m2_max, (c2, s2), -1);
-        }
-        (z1, z2)
-    }
-
-    /// Rows (re, im) of z1^m1 and z2^m2 for vector m in `tables`' layout.
-    fn rows<'t>(&self, (z1, z2): &'t (Vec<f64>, Vec<f64>), len: usize, [m1, m2]: [i32; 2]) -> [&'t [f64]; 4] {
-        let r1 = m1 as usize;
-        let r2 = (m2 + self.m2_max as i32) as usize;
-        [
-            &z1[2 * r1 * len..(2 * r1 + 1) * len],
-            &z1[(2 * r1 + 1) * len..(2 * r1 + 2) * len],
-            &z2[2 * r2 * len..(2 * r2 + 1) * len],
-            &z2[(2 * r2 + 1) * len..(2 * r2 + 2) * len],
-        ]
-    }
-
-    /// Per vector: (Re S, Im S, Re T, Im T) over one block, S = Σ w·e, T = Σ w²·e² (summed in
-    /// [`LANES`] interleaved partial sums, reduced in order).
-    fn sums(&self, u: &[DVec2], w: &[f64]) -> Vec<[f64; 4]> {
-        let tables = self.tables(u);
-        let len = u.len();
-        self.vectors
-            .iter()
-            .map(|&m| {
-                let [ar, ai, br, bi] = self.rows(&tables, len, m);
-                let (ar, ai, br, bi, w) = (&ar[..len], &ai[..len], &br[..len], &bi[..len], &w[..len]);
-                let mut acc = [[0.0; LANES]; 4];
-                let term = |acc: &mut [[f64; LANES]; 4],
-                            l: usize,
-                            (ar, ai, br, bi, w): (f64, f64, f64, f64, f64)| {
-                    let (wr, wi) = (w * (ar * br - ai * bi), w * (ar * bi + ai * br));
-                    acc[0][l] += wr;
-                    acc[1][l] += wi;
-                    // w²·e² = (w·e)².
-                    acc[2][l] += wr * wr - wi * wi;
-                    acc[3][l] += 2.0 * wr * wi;
-                };
-                let full = len - len % LANES;
-                for c in (0..full).step_by(LANES) {
-                    for l in 0..LANES {
-                        let j = c + l;
-                        term(&mut acc, l, (ar[j], ai[j], br[j], bi[j], w[j]));
-                    }
-                }
-                for j in full..len {
-                    term(&mut acc, 0, (ar[j], ai[j], br[j], bi[j], w[j]));
-                }
-                acc.map(|lanes| lanes.iter().sum())
-            })
-            .collect()
-    }
-
-    /// Per class of one block: w·Σ_g c_g·Im(S̄_g·e(g)) for `steps` (c_g, S_g), one per vector.
-    fn gradient(&self, u: &[DVec2], w: &[f64], steps: &[(DVec2, [f64; 2])]) -> Vec<DVec2> {
-        let tables = self.tables(u);
-        let len = u.len();
-        let (mut gx, mut gy) = (vec![0.0; len], vec![0.0; len]);
-        for (&m, &(coef, [s_re, s_im])) in self.vectors.iter().zip(steps) {
-            let [ar, ai, br, bi] = self.rows(&tables, len, m);
-            for (((((gx, gy), ar), ai), br), bi) in
-                gx.iter_mut().zip(gy.iter_mut()).zip(ar).zip(ai).zip(br).zip(bi)
-            {
-                let (er, ei) = (ar * br - ai * bi, ar * bi + ai * br);
-                // Im(S̄·e) = S_re·e_im − S_im·e_re.
-                let im = s_re * ei - s_im * er;
-                *gx += coef.x * im;
-                *gy += coef.y * im;
-            }
-        }
-        (0..len).map(|c| DVec2::new(gx[c], gy[c]) * w[c]).collect()
-    }
 }
 
 #[cfg(test)]
@@ -482,12 +368,12 @@ mod tests {
         assert!(detection.peaks().is_empty(), "detection finds {:?}", detection.peaks());
         let run = |watch: bool| {
             let watched: &[WatchedLattice] = if watch { &[lattice] } else { &[] };
-            let mut guard = LatticeGuard::new(watched, &points, &mask, |i| i, None);
+            let mut guard = LatticeGuard::new(watched, &points, &mask, |i| i, None, TARGET_POWER);
             let mut p = points.clone();
             let mut found = 0;
             for t in 0..30 {
                 let mut moves = vec![DVec2::ZERO; p.len()];
-                guard.suppress(&p, &mut moves, t % 10 == 0);
+                guard.suppress(&p, &mut moves);
                 if t == 0 {
                     found = guard.active().len();
                 }
@@ -531,10 +417,10 @@ mod tests {
         let slot_of = |i: usize| i / 3;
         let root_n = (points.len() as f64 / 0.64).sqrt();
         let lattice = WatchedLattice { basis, k_lo: 0.3 * root_n, k_hi: 3.0 * root_n };
-        let mut guard = LatticeGuard::new(&[lattice], &points, &mask, slot_of, None);
+        let mut guard = LatticeGuard::new(&[lattice], &points, &mask, slot_of, None, TARGET_POWER);
         assert_eq!(guard.class_count(), base.len());
         let mut moves = vec![DVec2::ZERO; base.len()];
-        guard.suppress(&points, &mut moves, true);
+        guard.suppress(&points, &mut moves);
         let active = guard.active();
         assert!(active.len() >= 6, "{active:?}");
         // Reference: per vector, the per-slot gradient summed point by point.
@@ -560,11 +446,11 @@ mod tests {
         }
         let scale = reference.iter().map(|v| v.length()).fold(0.0, f64::max);
         let error = moves.iter().zip(&reference).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
-        assert!(scale > 0.0 && error < 1e-8 * scale, "step error {error} of {scale}");
+        assert!(scale > 0.0 && error < 1e-6 * scale, "step error {error} of {scale}");
         // Control: the same points as free points (one class each) give a different step.
-        let mut free = LatticeGuard::new(&[lattice], &points, &mask, |i| i, None);
+        let mut free = LatticeGuard::new(&[lattice], &points, &mask, |i| i, None, TARGET_POWER);
         let mut free_moves = vec![DVec2::ZERO; points.len()];
-        free.suppress(&points, &mut free_moves, true);
+        free.suppress(&points, &mut free_moves);
         let summed: Vec<DVec2> = free_moves.chunks(3).map(|c| c.iter().sum()).collect();
         let error = summed.iter().zip(&reference).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
         assert!(error > 0.1 * scale, "free points' step {error} of {scale}");
@@ -596,7 +482,7 @@ mod tests {
             k_hi: 1.0,
         };
         let classes = |lattices: &[WatchedLattice]| {
-            LatticeGuard::new(lattices, &points, &mask, slot_of, None).class_count()
+            LatticeGuard::new(lattices, &points, &mask, slot_of, None, TARGET_POWER).class_count()
         };
         assert!(slots.len() > 1000, "{} slots", slots.len());
         assert_eq!(classes(&[watched(1), watched(2), watched(3)]), slots.len());

@@ -168,6 +168,11 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
     // plain line lacks.
     for (params, line, word) in [
         (BakeParams { lattice_generations: 2, ..tiny_params() }, " lattice_generations=2", "lattice"),
+        (
+            BakeParams { lattice_generations: 2, lattice_target: 0.5, ..tiny_params() },
+            " lattice_generations=2 lattice_target=0.5",
+            "lattice",
+        ),
         (BakeParams { between: 1, ..tiny_params() }, " between=1 between_weight=1", "between"),
     ] {
         let all = run(&params);
@@ -296,7 +301,8 @@ fn bad_parameters_are_refused() {
         BakeParams { parents: 3, ..tiny_params() },
         BakeParams { margin: f64::NAN, ..tiny_params() },
         BakeParams { lattice_generations: 4, ..tiny_params() },
-        BakeParams { lattice_generations: 1, peak_check_every: 0, ..tiny_params() },
+        BakeParams { lattice_generations: 2, lattice_target: 0.0, ..tiny_params() },
+        BakeParams { lattice_generations: 2, lattice_target: f64::NAN, ..tiny_params() },
         BakeParams { between: 8, ..tiny_params() },
         BakeParams { between: 1, between_weight: f64::NAN, ..tiny_params() },
         BakeParams { between: 1, between_weight: 0.0, ..tiny_params() },

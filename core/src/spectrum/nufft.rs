@@ -281,6 +281,80 @@ pub(crate) fn nufft_half_into<T: Send>(
     );
 }
 
+/// The type-2 NUFFT f_j = Σ_m B(m)·e^{−2πi m·x_j} of coefficients B over the half square
+/// mx ∈ [0, K], my ∈ [−K, K] (K = `kmax`), at every point. `coefficients` has the
+/// half-plane layout `[mx·(2K+1) + (my + K)]` (see [`super::periodogram::half_index`]), but
+/// every entry is its own m, (0, −my) too; the other half plane does not enter (for a real
+/// sum pass one of each ±m pair and take Re or Im of the result).
+///
+/// The adjoint of [`nufft_half_into`]'s gridding, with the same Gaussian φ, grid and
+/// deconvolution d: f_j ≈ Σ_n φ(n − u_j)·h(n) with h(n) = Σ_m B(m)·d(mx)·d(my)·e^{−2πi m·n/G}
+/// (one 2D FFT of the G×G grid), so its error per value is that of type 1 (module docs; test
+/// `type2_matches_the_direct_sum`: ≤ 10⁻⁶ of √(Σ|B|²)). Each point is interpolated on its own: bit-identical for any
+/// thread count. Memory: the G×G complex grid (G = [`grid_size`]`(kmax)`), meant for small K
+/// (≈ 3 MB at K = 100).
+pub(crate) fn nufft_type2_half(points: &[DVec2], coefficients: &[C64], kmax: usize) -> Vec<C64> {
+    assert_eq!(coefficients.len(), (kmax + 1) * (2 * kmax + 1), "half-plane layout");
+    let g = grid_size(kmax);
+    let beta = gaussian_beta(kmax, g);
+    let gf = g as f64;
+    let d = |m: i64| {
+        let xi = m as f64 / gf;
+        (beta / std::f64::consts::PI).sqrt() * (std::f64::consts::PI.powi(2) * xi * xi / beta).exp()
+    };
+    // The deconvolved coefficients on the periodic grid, row-major [my mod G][mx].
+    let mut grid = vec![C64::new(0.0, 0.0); g * g];
+    let k = kmax as i64;
+    for mx in 0..=k {
+        for my in -k..=k {
+            let b = coefficients[mx as usize * (2 * kmax + 1) + (my + k) as usize];
+            grid[my.rem_euclid(g as i64) as usize * g + mx as usize] = b * (d(mx) * d(my));
+        }
+    }
+    // h(n) = Σ_m ĥ(m)·e^{−2πi m·n/G}: forward FFTs of the rows (along x), then of the columns.
+    let mut planner = FftPlanner::<f64>::new();
+    let fft: Arc<dyn Fft<f64>> = planner.plan_fft_forward(g);
+    let transform = |grid: &mut [C64]| {
+        grid.par_chunks_mut(g).for_each_init(
+            || vec![C64::new(0.0, 0.0); fft.get_inplace_scratch_len()],
+            |scratch, row| fft.process_with_scratch(row, scratch),
+        );
+    };
+    transform(&mut grid);
+    let mut columns = vec![C64::new(0.0, 0.0); g * g];
+    for (y, row) in grid.chunks_exact(g).enumerate() {
+        for (x, v) in row.iter().enumerate() {
+            columns[x * g + y] = *v;
+        }
+    }
+    transform(&mut columns);
+    // columns[nx·G + ny] = h(nx, ny).
+    let table: [f64; WIDTH] = std::array::from_fn(|a| (-beta * (a * a) as f64).exp());
+    let to_grid = |t: f64| {
+        let u = (t - t.floor()) * gf;
+        if u >= gf { 0.0 } else { u }
+    };
+    let first = |u: f64| (u.floor() as i64 - (HALF as i64 - 1)).rem_euclid(g as i64) as usize;
+    points
+        .par_iter()
+        .map(|p| {
+            let (u, v) = (to_grid(p.x), to_grid(p.y));
+            let (wx, wy) = (footprint(u, beta, &table), footprint(v, beta, &table));
+            let (n0, m0) = (first(u), first(v));
+            let mut sum = C64::new(0.0, 0.0);
+            for (a, wxa) in wx.iter().enumerate() {
+                let column = &columns[(n0 + a) % g * g..][..g];
+                let mut inner = C64::new(0.0, 0.0);
+                for (b, wyb) in wy.iter().enumerate() {
+                    inner += column[(m0 + b) % g] * *wyb;
+                }
+                sum += inner * *wxa;
+            }
+            sum
+        })
+        .collect()
+}
+
 /// Gaussian weights exp(−β(n0 + a − u)²) of the W cells a = 0..W starting at
 /// n0 = ⌊u⌋ − (w − 1), by the recurrence e^{−β(d+a)²} = e^{−βd²}·(e^{−2βd})^a·e^{−βa²}
 /// (d = n0 − u ∈ (−w, 1 − w]; relative error ≈ W ulp).
@@ -420,6 +494,40 @@ mod tests {
             .map(|(mx, my)| (fast[half_index(20, mx, my)] - exact[half_index(20, mx, my)]).norm() / level)
             .fold(0.0, f64::max);
         assert!(err > 1e3 * NUFFT_REL, "{err}");
+    }
+
+    /// Type 2 against the direct sum, relative to √(Σ|B|²); control: the conjugate coefficients
+    /// (the other half plane's sum) miss by O(1).
+    #[test]
+    fn type2_matches_the_direct_sum() {
+        let pts = white(500, 4);
+        for kmax in [3, 40] {
+            let k = kmax as i64;
+            let coefficients: Vec<C64> = (0..(kmax + 1) * (2 * kmax + 1))
+                .map(|i| C64::new((i as f64 * 0.37).sin(), (i as f64 * 0.11).cos()))
+                .collect();
+            let level = coefficients.iter().map(|b| b.norm_sqr()).sum::<f64>().sqrt();
+            let direct = |p: DVec2, conj: bool| {
+                let mut sum = C64::new(0.0, 0.0);
+                for mx in 0..=k {
+                    for my in -k..=k {
+                        let b = coefficients[mx as usize * (2 * kmax + 1) + (my + k) as usize];
+                        let b = if conj { b.conj() } else { b };
+                        let theta = -std::f64::consts::TAU * (mx as f64 * p.x + my as f64 * p.y);
+                        sum += b * C64::new(theta.cos(), theta.sin());
+                    }
+                }
+                sum
+            };
+            let fast = nufft_type2_half(&pts, &coefficients, kmax);
+            let error = |conj: bool| {
+                pts.iter().zip(&fast).map(|(p, f)| (f - direct(*p, conj)).norm() / level).fold(0.0, f64::max)
+            };
+            let e = error(false);
+            eprintln!("type-2 NUFFT vs direct, kmax {kmax}: {e:.2e}");
+            assert!(e < NUFFT_REL, "kmax {kmax}: {e:e}");
+            assert!(error(true) > 1e3 * NUFFT_REL, "control {}", error(true));
+        }
     }
 
     #[test]
