@@ -5,11 +5,11 @@
 //!   libraries (the shipped one and K − 1 generated with other seeds), picked by a hash of
 //!   its level and reference hex. Written to `OUT` (columns `x,y`) for `trihex spectrum`.
 //!   `REGULAR=1` uses the regular hextiles.
-//! - `peaks_on_hex_lattices`: the 20 largest 2D peaks of a sample file `CSV` (columns x, y
-//!   first; points of the unit square laid out as [`sample_centroids`] or the sampler does)
-//!   whose points are level-`LEVEL` tiles, each with its coordinates in the reciprocal bases
-//!   of the hex lattices of levels `LEVEL`, `LEVEL` − 1, … (integers: the peak sits on that
-//!   lattice's reciprocal lattice).
+//! - `peaks_on_hex_lattices`: the 20 largest 2D peaks (amplitude ≥ `MIN`, default 0.03) of a
+//!   sample file `CSV` (columns x, y first; points of the unit square laid out as
+//!   [`sample_centroids`] or the sampler does) whose points are level-`LEVEL` tiles, each
+//!   with its coordinates in the reciprocal bases of the hex lattices of levels `LEVEL`,
+//!   `LEVEL` − 1, … (integers: the peak sits on that lattice's reciprocal lattice).
 //!
 //! Measured (shuffled default tiling, 10⁶ full-level centroids, `trihex spectrum --json`):
 //! mean anisotropy +8.6 dB with K = 1, +6.9 with K = 2, +6.3 with K = 4, and the largest 2D
@@ -122,7 +122,8 @@ fn peaks_on_hex_lattices() {
         })
         .collect();
     let n = points.len() as f64;
-    let peaks = crate::spectrum::peaks_above(&[&points], 0.03, crate::spectrum::PEAK_K_LO, 3.0 * n.sqrt());
+    let min: f64 = env_or("MIN", 0.03);
+    let peaks = crate::spectrum::peaks_above(&[&points], min, crate::spectrum::PEAK_K_LO, 3.0 * n.sqrt());
     for p in peaks.iter().take(20) {
         let coords: Vec<String> =
             bases.iter().map(|[a1, a2]| format!("({:8.3},{:8.3})", p.k.dot(*a1), p.k.dot(*a2))).collect();
