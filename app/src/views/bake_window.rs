@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use trihex::lut::{BakeError, BakeParams, KeyDesign, Objective, bake, bake_meta, write_lut};
+use trihex::lut::{BakeError, BakeParams, KernelWidth, KeyDesign, Objective, bake, bake_meta, write_lut};
 use trihex::optimize::Target;
 use trihex::tiling::RuleLibrary;
 
@@ -43,6 +43,15 @@ pub struct BakeWindow {
     pub iterations: usize,
     /// Root seed of the bake's tiling window.
     pub seed: u64,
+    /// The GBN kernel width (`--gbn-sigma`): empty for the optimizer's own, one width in mean
+    /// spacings, or knots `COLUMN:SIGMA,…` interpolated between columns.
+    pub gbn_sigma: String,
+    /// Hex lattices watched for Bragg peaks (`--lattice-guard`): 0 none, 1 the parents', 2
+    /// also the grandparents', 3 also the great-grandparents'.
+    pub lattice_guard: u32,
+    /// The power the lattice guard pushes every watched vector down to (`--lattice-target`,
+    /// over the bake window's points).
+    pub lattice_target: f64,
     /// Where the table goes.
     pub path: String,
     running: Option<Running>,
@@ -68,6 +77,9 @@ impl BakeWindow {
             parents: quick.parents,
             iterations: quick.iterations,
             seed: 1,
+            gbn_sigma: String::new(),
+            lattice_guard: quick.lattice_generations,
+            lattice_target: quick.lattice_target,
             path: "baked.thl".to_string(),
             running: None,
             message: None,
@@ -94,14 +106,26 @@ impl BakeWindow {
         if !dir.is_dir() {
             bail!("table file {}: the folder {} does not exist", path.display(), dir.display());
         }
+        let mut objective = Objective::for_target(&target);
+        let sigma = self.gbn_sigma.trim();
+        if !sigma.is_empty() {
+            let Objective::Gbn { sigma: width, .. } = &mut objective else {
+                bail!("kernel width {sigma}: only the gbn target has one, not {}", target.to_text());
+            };
+            *width = KernelWidth::parse(sigma).with_context(|| format!("kernel width {sigma}"))?;
+        }
+        if !(self.lattice_target.is_finite() && (1e-4..=1e4).contains(&self.lattice_target)) {
+            bail!("lattice target {}: must be a power in [1e-4, 1e4]", self.lattice_target);
+        }
         // At least ten points per parent in every column's window, as the quick and full presets.
         let params = BakeParams {
             parents: self.parents,
             min_points: self.parents.saturating_mul(10),
             iterations: self.iterations,
+            lattice_generations: self.lattice_guard,
+            lattice_target: self.lattice_target,
             ..BakeParams::quick(self.seed)
         };
-        let objective = Objective::for_target(&target);
         let meta = bake_meta(&target, &objective, &params, self.key, env!("CARGO_PKG_VERSION"));
         let cancel = Arc::new(AtomicBool::new(false));
         let progress = Arc::new(Mutex::new((0.0, 1)));
@@ -198,6 +222,30 @@ impl BakeWindow {
                 ui.end_row();
                 let label = ui.label("Bake seed");
                 ui.add(egui::DragValue::new(&mut self.seed).range(0..=u64::MAX >> 11)).labelled_by(label.id);
+                ui.end_row();
+                let label = ui.label("Kernel width");
+                ui.add(egui::TextEdit::singleline(&mut self.gbn_sigma).desired_width(200.0).hint_text("optimizer's"))
+                    .labelled_by(label.id)
+                    .on_hover_text(
+                        "gbn only: the GBN kernel width in mean spacings, or COLUMN:SIGMA knots \
+                         (e.g. 1:0.5,9:0.56,36:0.6); empty: the optimizer's own",
+                    );
+                ui.end_row();
+                ui.label("Lattice guard");
+                ui.horizontal(|ui| {
+                    for (g, name) in [(0, "off"), (1, "parents"), (2, "grandparents"), (3, "great-grandparents")] {
+                        ui.selectable_value(&mut self.lattice_guard, g, name)
+                            .on_hover_text("push down the Bragg peaks of the hex lattices up to this level");
+                    }
+                });
+                ui.end_row();
+                let label = ui.label("Lattice target");
+                ui.add_enabled(
+                    self.lattice_guard > 0,
+                    egui::DragValue::new(&mut self.lattice_target).range(1e-4..=1e4).speed(0.1),
+                )
+                .labelled_by(label.id)
+                .on_hover_text("the power every watched lattice vector is pushed down to");
                 ui.end_row();
                 let label = ui.label("Table file");
                 ui.horizontal(|ui| {
@@ -304,6 +352,45 @@ mod tests {
         h.get_by_label("Use this table").click();
         h.run_steps(2);
         assert_eq!(h.state().table, path.display().to_string());
+    }
+
+    /// The kernel width and the lattice guard reach the bake: the file records them as
+    /// `trihex bake --gbn-sigma 0.55 --lattice-guard 2 --lattice-target 8` would. Control: a
+    /// width for a target without a kernel, and a malformed one, are refused before baking.
+    #[test]
+    fn kernel_width_and_lattice_guard_reach_the_bake() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("g.thl");
+        let window = BakeWindow {
+            target: "gbn".into(),
+            key: KeyDesign::Position,
+            parents: 300,
+            iterations: 2,
+            gbn_sigma: "0.55".into(),
+            lattice_guard: 2,
+            lattice_target: 8.0,
+            path: path.display().to_string(),
+            ..BakeWindow::new()
+        };
+        let mut h = harness(window);
+        assert!(h.query_by_label("great-grandparents").is_some(), "the guard's levels are offered");
+        h.get_by_label("Bake").click();
+        wait_for_label(&mut h, "baked").expect("the bake finishes");
+        let meta = read_lut(&path, lib()).expect("a valid table").meta().clone();
+        assert!(meta.optimizer.contains("sigma_factor=0.55"), "{}", meta.optimizer);
+        assert!(meta.params.contains("lattice_generations=2 lattice_target=8"), "{}", meta.params);
+        std::fs::remove_file(&path).unwrap();
+        for (target, sigma, expected) in
+            [("step:0.4", "0.55", "only the gbn target"), ("gbn", "1:0.5,0:0.6", "kernel width 1:0.5,0:0.6")]
+        {
+            h.state_mut().window.target = target.into();
+            h.state_mut().window.gbn_sigma = sigma.into();
+            h.get_by_label("Bake").click();
+            h.run_steps(2);
+            assert!(!h.state().window.is_running());
+            assert!(wait_for_label(&mut h, expected).is_some(), "{target} {sigma}");
+        }
+        assert!(!path.exists(), "nothing written by a refused bake");
     }
 
     #[test]
