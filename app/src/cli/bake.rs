@@ -160,7 +160,7 @@ pub fn run(args: &Args) -> Result<()> {
         _ => None,
     };
     let design = base.as_ref().map_or(design, |b| b.table.design());
-    let objective = objective(&target, args.gbn_sigma.as_deref())?;
+    let objective = objective(&target, args.gbn_sigma.as_deref(), "--gbn-sigma")?;
     let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
     let mut meta = bake_meta(&target, &objective, &params, design, env!("CARGO_PKG_VERSION"));
     if let Some(b) = &base {
@@ -231,17 +231,15 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 /// The bake's objective for `target`, with the GBN kernel width `gbn_sigma` if given (refused
-/// for other targets, and if malformed, before the bake).
-fn objective(target: &Target, gbn_sigma: Option<&str>) -> Result<Objective> {
+/// for other targets, and if malformed, before the bake). `field` names the width in errors
+/// (`--gbn-sigma` here, the bake window's label there).
+pub(crate) fn objective(target: &Target, gbn_sigma: Option<&str>, field: &str) -> Result<Objective> {
     let mut objective = Objective::for_target(target);
     if let Some(text) = gbn_sigma {
         let Objective::Gbn { sigma, .. } = &mut objective else {
-            bail!(
-                "--gbn-sigma {text}: only --target gbn has a kernel width, not --target {}",
-                target.to_text()
-            );
+            bail!("{field} {text}: only the gbn target has a kernel width, not {}", target.to_text());
         };
-        *sigma = KernelWidth::parse(text).with_context(|| format!("--gbn-sigma {text}"))?;
+        *sigma = KernelWidth::parse(text).with_context(|| format!("{field} {text}"))?;
     }
     Ok(objective)
 }

@@ -3,7 +3,7 @@
 //! Every subcommand reports failure as one line on stderr and exit code 2 (clap's own usage
 //! errors also exit with 2).
 
-mod bake;
+pub(crate) mod bake;
 mod baseline;
 mod bench;
 pub(crate) mod density_args;

@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use trihex::lut::{BakeError, BakeParams, KernelWidth, KeyDesign, Objective, bake, bake_meta, write_lut};
+use trihex::lut::{BakeError, BakeParams, KeyDesign, bake, bake_meta, check_params, write_lut};
 use trihex::optimize::Target;
 use trihex::tiling::RuleLibrary;
 
@@ -106,17 +106,8 @@ impl BakeWindow {
         if !dir.is_dir() {
             bail!("table file {}: the folder {} does not exist", path.display(), dir.display());
         }
-        let mut objective = Objective::for_target(&target);
-        let sigma = self.gbn_sigma.trim();
-        if !sigma.is_empty() {
-            let Objective::Gbn { sigma: width, .. } = &mut objective else {
-                bail!("kernel width {sigma}: only the gbn target has one, not {}", target.to_text());
-            };
-            *width = KernelWidth::parse(sigma).with_context(|| format!("kernel width {sigma}"))?;
-        }
-        if !(self.lattice_target.is_finite() && (1e-4..=1e4).contains(&self.lattice_target)) {
-            bail!("lattice target {}: must be a power in [1e-4, 1e4]", self.lattice_target);
-        }
+        let sigma = Some(self.gbn_sigma.trim()).filter(|s| !s.is_empty());
+        let objective = crate::cli::bake::objective(&target, sigma, "kernel width")?;
         // At least ten points per parent in every column's window, as the quick and full presets.
         let params = BakeParams {
             parents: self.parents,
@@ -126,6 +117,7 @@ impl BakeWindow {
             lattice_target: self.lattice_target,
             ..BakeParams::quick(self.seed)
         };
+        check_params(&params, &objective)?;
         let meta = bake_meta(&target, &objective, &params, self.key, env!("CARGO_PKG_VERSION"));
         let cancel = Arc::new(AtomicBool::new(false));
         let progress = Arc::new(Mutex::new((0.0, 1)));

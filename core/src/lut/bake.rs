@@ -441,7 +441,7 @@ pub fn bake_columns(
     cancel: &AtomicBool,
     mut progress: impl FnMut(&Progress),
 ) -> Result<Vec<DVec2>, BakeError> {
-    check(params, objective)?;
+    check_params(params, objective)?;
     let lambda = library.subdivision().lambda() as usize;
     let rows = design.rows(library.rules().len(), lambda);
     let per_row = entries_per_row(lambda);
@@ -532,7 +532,9 @@ pub fn initial_offsets(library: &RuleLibrary, design: KeyDesign) -> Vec<DVec2> {
     table
 }
 
-fn check(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
+/// Refuses parameters out of range ([`BakeError::Parameter`] names the first one); every
+/// bake starts with it, and a caller that bakes on another thread can run it first.
+pub fn check_params(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
     let bad = |name, value: f64, expected| Err(BakeError::Parameter { name, value, expected });
     if params.parents < 16 || params.parents > 4_000_000 {
         return bad("parents", params.parents as f64, "16 to 4 000 000");

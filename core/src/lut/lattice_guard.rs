@@ -56,8 +56,8 @@ use super::peaks::DAMPING;
 use super::peaks::TARGET_POWER;
 use crate::DVec2;
 use crate::optimize::torus_grid::{wrap_point, wrap_unit};
-use crate::spectrum::C64;
 use crate::spectrum::nufft::{nufft_half_into, nufft_type2_half};
+use crate::spectrum::{C64, half_index};
 
 /// Resolution of the lattice coordinates (mod 1) that decide whether two points are congruent:
 /// 2⁻³⁰ ≈ 10⁻⁹, far above the rounding of the coordinates (≈ 10⁻¹³) and far below any real
@@ -298,8 +298,7 @@ impl Watch {
         }
         let kmax =
             ms.iter().map(|m| m[0].unsigned_abs().max(m[1].unsigned_abs()) as usize).max().unwrap_or(0);
-        let k = kmax as i32;
-        let band = ms.into_iter().map(|m| (m, (m[0] * (2 * k + 1) + m[1] + k) as usize)).collect();
+        let band = ms.into_iter().map(|m| (m, half_index(kmax, m[0].into(), m[1].into()))).collect();
         Watch { reciprocal, kmax, band, active: Vec::new() }
     }
 }

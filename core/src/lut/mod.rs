@@ -22,7 +22,7 @@ pub mod shipped;
 pub mod table;
 pub mod window;
 
-pub use bake::{BakeError, BakeParams, Objective, Progress, bake, bake_meta, rebake};
+pub use bake::{BakeError, BakeParams, Objective, Progress, bake, bake_meta, check_params, rebake};
 pub use file::{LutFileError, decode, encode, read_lut, write_lut};
 pub use kernel_width::{KernelWidth, KernelWidthError};
 pub use key::KeyDesign;

@@ -22,7 +22,7 @@ pub use pcf::{PairCorrelation, PcfError, pair_correlation};
 pub use peak::{AmplitudeMap, PeakAmplitude, max_peak_amplitude, peaks_above};
 pub use peak::{max_peak_amplitude_naive, max_peak_amplitude_with};
 pub use periodogram::AUTO_EXACT_MAX_WORK;
-pub(crate) use periodogram::C64;
+pub(crate) use periodogram::{C64, half_index};
 pub use periodogram::{Method, Periodogram, periodogram, periodogram_naive, weighted_periodogram};
 pub use radial::{ANNULUS_WIDTH, RadialSpectrum, annulus_of, radial_spectrum};
 pub use scalars::{

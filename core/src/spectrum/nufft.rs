@@ -96,6 +96,29 @@ fn gaussian_beta(kmax: usize, g: usize) -> f64 {
     std::f64::consts::PI * (1.0 - 0.5 / rho) / HALF as f64
 }
 
+/// The deconvolution factors d(m) = √(β/π)·e^{π²m²/(βG²)} for m = 0..=`kmax` (module docs,
+/// step 3), shared by type 1 and type 2.
+fn deconvolution(kmax: usize, beta: f64, g: usize) -> Vec<f64> {
+    let gf = g as f64;
+    (0..=kmax)
+        .map(|m| {
+            let xi = m as f64 / gf;
+            (beta / std::f64::consts::PI).sqrt() * (std::f64::consts::PI.powi(2) * xi * xi / beta).exp()
+        })
+        .collect()
+}
+
+/// exp(−β a²) for the footprint offsets a = 0..W (the recurrence table of [`footprint`]).
+fn footprint_table(beta: f64) -> [f64; WIDTH] {
+    std::array::from_fn(|a| (-beta * (a * a) as f64).exp())
+}
+
+/// The grid coordinate G·frac(t) ∈ [0, G) of a coordinate t (periodic with period 1).
+fn to_grid(t: f64, gf: f64) -> f64 {
+    let u = (t - t.floor()) * gf;
+    if u >= gf { 0.0 } else { u }
+}
+
 /// Type-1 NUFFT of real weights `weights` (or 1) at the points: F(m) = Σ_j c_j e^{−2πi s·m·x_j}
 /// for m in the half plane mx ∈ [0, K], my ∈ [−K, K] (K = `kmax`, s = `step`), every entry of
 /// the half square, as a half-plane array (see [`super::periodogram::half_index`]).
@@ -136,10 +159,7 @@ pub(crate) fn nufft_half_into<T: Send>(
     let gf = g as f64;
 
     // Grid coordinates u = G·frac(s·x) ∈ [0, G), bucketed by the strip of the first footprint row.
-    let to_grid = |t: f64| {
-        let u = (t - t.floor()) * gf;
-        if u >= gf { 0.0 } else { u }
-    };
+    let to_grid = |t: f64| to_grid(t, gf);
     let first = |u: f64| u.floor() as i64 - (HALF as i64 - 1);
     let strip_of: Vec<u32> = points
         .par_iter()
@@ -164,8 +184,7 @@ pub(crate) fn nufft_half_into<T: Send>(
     let mut planner = FftPlanner::<f64>::new();
     let fft: Arc<dyn Fft<f64>> = planner.plan_fft_forward(g);
     let k1 = kmax + 1;
-    // exp(−β a²) for the footprint offsets a = 0..W (recurrence table, see `footprint`).
-    let table: [f64; WIDTH] = std::array::from_fn(|a| (-beta * (a * a) as f64).exp());
+    let table = footprint_table(beta);
 
     // Pass 1: spread strip by strip, FFT the rows, keep columns 0..=K. Strip s of `kept` is
     // [mx][row in strip], re and im interleaved: kept[2·(s·h·(K+1) + mx·h + r) + {0, 1}].
@@ -237,12 +256,7 @@ pub(crate) fn nufft_half_into<T: Send>(
 
     // Pass 2: FFT the kept columns along y, keep rows −K..=K, deconvolve.
     let col = 2 * kmax + 1;
-    let deconv: Vec<f64> = (0..k1)
-        .map(|m| {
-            let xi = m as f64 / gf;
-            (beta / std::f64::consts::PI).sqrt() * (std::f64::consts::PI.powi(2) * xi * xi / beta).exp()
-        })
-        .collect();
+    let deconv = deconvolution(kmax, beta, g);
     let kept = &*kept;
     let gi = g as i64;
     out.par_chunks_mut(COLUMN_BLOCK * col).enumerate().for_each_init(
@@ -298,17 +312,15 @@ pub(crate) fn nufft_type2_half(points: &[DVec2], coefficients: &[C64], kmax: usi
     let g = grid_size(kmax);
     let beta = gaussian_beta(kmax, g);
     let gf = g as f64;
-    let d = |m: i64| {
-        let xi = m as f64 / gf;
-        (beta / std::f64::consts::PI).sqrt() * (std::f64::consts::PI.powi(2) * xi * xi / beta).exp()
-    };
+    let d = deconvolution(kmax, beta, g);
     // The deconvolved coefficients on the periodic grid, row-major [my mod G][mx].
     let mut grid = vec![C64::new(0.0, 0.0); g * g];
     let k = kmax as i64;
     for mx in 0..=k {
         for my in -k..=k {
             let b = coefficients[mx as usize * (2 * kmax + 1) + (my + k) as usize];
-            grid[my.rem_euclid(g as i64) as usize * g + mx as usize] = b * (d(mx) * d(my));
+            grid[my.rem_euclid(g as i64) as usize * g + mx as usize] =
+                b * (d[mx as usize] * d[my.unsigned_abs() as usize]);
         }
     }
     // h(n) = Σ_m ĥ(m)·e^{−2πi m·n/G}: forward FFTs of the rows (along x), then of the columns.
@@ -329,16 +341,12 @@ pub(crate) fn nufft_type2_half(points: &[DVec2], coefficients: &[C64], kmax: usi
     }
     transform(&mut columns);
     // columns[nx·G + ny] = h(nx, ny).
-    let table: [f64; WIDTH] = std::array::from_fn(|a| (-beta * (a * a) as f64).exp());
-    let to_grid = |t: f64| {
-        let u = (t - t.floor()) * gf;
-        if u >= gf { 0.0 } else { u }
-    };
+    let table = footprint_table(beta);
     let first = |u: f64| (u.floor() as i64 - (HALF as i64 - 1)).rem_euclid(g as i64) as usize;
     points
         .par_iter()
         .map(|p| {
-            let (u, v) = (to_grid(p.x), to_grid(p.y));
+            let (u, v) = (to_grid(p.x, gf), to_grid(p.y, gf));
             let (wx, wy) = (footprint(u, beta, &table), footprint(v, beta, &table));
             let (n0, m0) = (first(u), first(v));
             let mut sum = C64::new(0.0, 0.0);
@@ -464,7 +472,7 @@ mod tests {
         let kmax = 30;
         let g = grid_size(kmax);
         let beta = gaussian_beta(kmax, g);
-        let table: [f64; WIDTH] = std::array::from_fn(|a| (-beta * (a * a) as f64).exp());
+        let table = footprint_table(beta);
         for u in [0.0, 0.37 * g as f64, g as f64 - 1e-9] {
             let full = footprint(u, beta, &table);
             for (a, f) in full.iter().enumerate() {
