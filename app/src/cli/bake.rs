@@ -85,7 +85,8 @@ pub struct Args {
     iterations: Option<usize>,
     /// Watch the tiling's hex lattices for Bragg peaks at every iteration and push down
     /// every reciprocal vector above --lattice-target: 1 the parents' hexes, 2 also the
-    /// grandparents', 3 also the great-grandparents' (0, the default, watches none). Slower
+    /// grandparents', 3 also the great-grandparents' (0, the default, watches none). Its
+    /// classes come from a window of 320 000 parents; 3 takes about twice the unguarded time
     /// per column; see README.
     #[arg(long, value_name = "GENERATIONS", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=3))]
     lattice_guard: u32,
@@ -94,6 +95,11 @@ pub struct Args {
     /// times it there, so a lower target keeps larger sample sets clean. Default 4.
     #[arg(long, value_name = "P")]
     lattice_target: Option<f64>,
+    /// With --lattice-guard: parents of the window the guard takes its classes from (every
+    /// row it shows counts in the guard's sums). Default 320 000, which shows the rows of
+    /// 99.9 % of the default tiling's parents; fewer build faster and leave rare rows' peaks.
+    #[arg(long, value_name = "N")]
+    lattice_class_parents: Option<usize>,
     /// Also optimize each column c for K fractional rank ranges between c − 1 and c (at
     /// c − 1 + k/(K + 1)), where the sampler interpolates the two columns' offsets and
     /// dithers the last rank: 0, the default, optimizes the integer ranges only. About
@@ -149,6 +155,12 @@ pub fn run(args: &Args) -> Result<()> {
             bail!("--lattice-target {target}: needs --lattice-guard 1, 2 or 3");
         }
         params.lattice_target = target;
+    }
+    if let Some(parents) = args.lattice_class_parents {
+        if args.lattice_guard == 0 {
+            bail!("--lattice-class-parents {parents}: needs --lattice-guard 1, 2 or 3");
+        }
+        params.lattice_class_parents = parents;
     }
     params.between = args.between;
     params.between_weight = args.between_weight;

@@ -52,6 +52,9 @@ pub struct BakeWindow {
     /// The power the lattice guard pushes every watched vector down to (`--lattice-target`,
     /// over the bake window's points).
     pub lattice_target: f64,
+    /// Parents of the window the lattice guard takes its classes from
+    /// (`--lattice-class-parents`).
+    pub lattice_class_parents: usize,
     /// Where the table goes.
     pub path: String,
     running: Option<Running>,
@@ -80,6 +83,7 @@ impl BakeWindow {
             gbn_sigma: String::new(),
             lattice_guard: quick.lattice_generations,
             lattice_target: quick.lattice_target,
+            lattice_class_parents: quick.lattice_class_parents,
             path: "baked.thl".to_string(),
             running: None,
             message: None,
@@ -115,6 +119,7 @@ impl BakeWindow {
             iterations: self.iterations,
             lattice_generations: self.lattice_guard,
             lattice_target: self.lattice_target,
+            lattice_class_parents: self.lattice_class_parents,
             ..BakeParams::quick(self.seed)
         };
         check_params(&params, &objective)?;
@@ -239,6 +244,17 @@ impl BakeWindow {
                 .labelled_by(label.id)
                 .on_hover_text("the power every watched lattice vector is pushed down to");
                 ui.end_row();
+                let label = ui.label("Guard classes from");
+                ui.add_enabled(
+                    self.lattice_guard > 0,
+                    egui::DragValue::new(&mut self.lattice_class_parents).range(1..=4_000_000).suffix(" parents"),
+                )
+                .labelled_by(label.id)
+                .on_hover_text(
+                    "the window whose rows count in the guard's sums: 320 000 shows the rows of 99.9 % of \
+                     the parents; fewer build faster",
+                );
+                ui.end_row();
                 let label = ui.label("Table file");
                 ui.horizontal(|ui| {
                     ui.add(egui::TextEdit::singleline(&mut self.path).desired_width(200.0))
@@ -347,7 +363,7 @@ mod tests {
     }
 
     /// The kernel width and the lattice guard reach the bake: the file records them as
-    /// `trihex bake --gbn-sigma 0.55 --lattice-guard 2 --lattice-target 8` would. Control: a
+    /// `trihex bake --gbn-sigma 0.55 --lattice-guard 2 --lattice-target 8 --lattice-class-parents 2000` would. Control: a
     /// width for a target without a kernel, and a malformed one, are refused before baking.
     #[test]
     fn kernel_width_and_lattice_guard_reach_the_bake() {
@@ -361,6 +377,7 @@ mod tests {
             gbn_sigma: "0.55".into(),
             lattice_guard: 2,
             lattice_target: 8.0,
+            lattice_class_parents: 2_000,
             path: path.display().to_string(),
             ..BakeWindow::new()
         };
@@ -370,7 +387,11 @@ mod tests {
         wait_for_label(&mut h, "baked").expect("the bake finishes");
         let meta = read_lut(&path, lib()).expect("a valid table").meta().clone();
         assert!(meta.optimizer.contains("sigma_factor=0.55"), "{}", meta.optimizer);
-        assert!(meta.params.contains("lattice_generations=2 lattice_target=8"), "{}", meta.params);
+        assert!(
+            meta.params.contains("lattice_generations=2 lattice_target=8 lattice_class_parents=2000"),
+            "{}",
+            meta.params
+        );
         std::fs::remove_file(&path).unwrap();
         for (target, sigma, expected) in
             [("step:0.4", "0.55", "only the gbn target"), ("gbn", "1:0.5,0:0.6", "kernel width 1:0.5,0:0.6")]

@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::kernel_width::KernelWidth;
 use super::key::KeyDesign;
-use super::lattice_guard::{LatticeGuard, WatchedLattice};
+use super::lattice_guard::{ClassWeights, LatticeGuard, WatchedLattice};
 use super::peaks::{PeakGuard, TARGET_POWER};
 use super::table::{
     LutMeta, MAX_STEPS, OffsetLut, TableError, column1_starts, entries_per_row, entry, quantum,
@@ -145,6 +145,10 @@ pub struct BakeParams {
     /// N/n times this at those vectors (n: the window's counted points). Default
     /// [`super::peaks::TARGET_POWER`]; finite and in [10⁻⁴, 10⁴].
     pub lattice_target: f64,
+    /// Parents of the window the lattice guard takes its classes from (see
+    /// [`super::lattice_guard`]'s "Which classes"): the default, [`LATTICE_CLASS_PARENTS`],
+    /// shows the rows that hold 99.9 % of the default tiling's parents. At most 4 000 000.
+    pub lattice_class_parents: usize,
     /// Fractional rank ranges c − 1 + k/(K + 1), k = 1 … K, optimized with column c besides
     /// c itself (K = `between`; 0: column c alone). At those ranges the sampler emits ranks
     /// below c − 1 at offsets interpolated between the two columns and rank c − 1 for the
@@ -173,6 +177,7 @@ impl BakeParams {
             peak_check_every: 10,
             lattice_generations: 0,
             lattice_target: TARGET_POWER,
+            lattice_class_parents: LATTICE_CLASS_PARENTS,
             between: 0,
             between_weight: 1.0,
             seed,
@@ -190,7 +195,8 @@ impl BakeParams {
     }
 
     /// One line for the file's metadata (`lattice_generations` and `between` only when not
-    /// 0, `lattice_target` only with the guard and when not the default, so files baked
+    /// 0, `lattice_target` and `lattice_class_parents` only with the guard and when not the
+    /// default, so files baked
     /// before they existed keep their bytes).
     pub fn describe(&self) -> String {
         let mut line = format!(
@@ -206,6 +212,9 @@ impl BakeParams {
             line.push_str(&format!(" lattice_generations={}", self.lattice_generations));
             if self.lattice_target != TARGET_POWER {
                 line.push_str(&format!(" lattice_target={}", self.lattice_target));
+            }
+            if self.lattice_class_parents != LATTICE_CLASS_PARENTS {
+                line.push_str(&format!(" lattice_class_parents={}", self.lattice_class_parents));
             }
         }
         if self.between > 0 {
@@ -223,6 +232,12 @@ const LATTICE_K_LO_OVER_SQRT_N: f64 = 0.5;
 /// See [`LATTICE_K_LO_OVER_SQRT_N`].
 const LATTICE_K_HI_OVER_SQRT_N: f64 = 3.0;
 
+/// Parents of the window the lattice guard takes its classes from: enough that the rows it
+/// shows hold 99.9 % of the tiling's parents (column 16 of the default tiling: 14 911 of
+/// 15 059 rows; a bake window of 20 000 parents shows 9 219, 74 % of the parents, and leaves
+/// the rest of the rows' peaks where they were). Built in about 2 s, 0.5 GB.
+pub const LATTICE_CLASS_PARENTS: usize = 320_000;
+
 /// Most fractional rank ranges per column ([`BakeParams::between`]).
 pub const MAX_BETWEEN: u32 = 7;
 
@@ -234,7 +249,7 @@ pub const MAX_LATTICE_GENERATIONS: u32 = 3;
 
 /// How far (per axis, in fixed-point steps of its column) a baked entry may move from its
 /// start: just inside the stored range, so every result quantizes.
-const MAX_MOVE_STEPS: f64 = MAX_STEPS - 0.5;
+pub(super) const MAX_MOVE_STEPS: f64 = MAX_STEPS - 0.5;
 
 /// Where a bake is (for progress bars): work is counted in point-iterations.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -361,9 +376,14 @@ fn bake_over(
         return bake_columns(library, design, objective, params, columns, start, cancel, &mut progress);
     }
     // The shape key's 407 rows are each seen hundreds of times in any window: the coarse
-    // stage needs no larger windows for the low columns.
-    let coarse_params =
-        BakeParams { parents: (params.parents / 10).max(COARSE_MIN_PARENTS), min_points: 0, ..*params };
+    // stage needs no larger windows for the low columns. It runs without the lattice guard:
+    // its slots are not classes of the lattices, and the fine stage guards its own start.
+    let coarse_params = BakeParams {
+        parents: (params.parents / 10).max(COARSE_MIN_PARENTS),
+        min_points: 0,
+        lattice_generations: 0,
+        ..*params
+    };
     let coarse_work = work_of(columns, &coarse_params);
     let total = coarse_work + work_of(columns, params);
     let coarse =
@@ -458,6 +478,8 @@ pub fn bake_columns(
     let forces = Forces::new(objective)?;
     // Columns with the same window size share one window (built when first needed).
     let mut window: Option<(usize, Window)> = None;
+    // The lattice guard's classes, from one larger window (built when first needed).
+    let mut class_window: Option<Window> = None;
     for &column in columns {
         let parents = params.parents_for(column);
         if window.as_ref().is_none_or(|(requested, _)| *requested != parents) {
@@ -488,12 +510,24 @@ pub fn bake_columns(
             Some(shares) => (0..rows * column).map(|s| shares[s / column]).collect(),
             None => Vec::new(),
         };
+        if row_shares.is_some() && class_window.is_none() {
+            let parents = params.lattice_class_parents;
+            class_window = Some(Window::build(
+                library,
+                design,
+                parents,
+                glam::DVec2::splat(0.5),
+                params.seed,
+                params.margin,
+            )?);
+        }
+        let guarded = class_window.as_ref().map(|classes| Guarded { shares: &slot_shares, classes });
         optimize_column(
             window,
             column,
             &forces,
             params,
-            row_shares.is_some().then_some(&slot_shares[..]),
+            guarded,
             needs_lower.then_some(&lower[..]),
             &mut column_offsets,
             space,
@@ -547,6 +581,9 @@ pub fn check_params(params: &BakeParams, objective: &Objective) -> Result<(), Ba
     }
     if !(params.margin.is_finite() && (0.0..=50.0).contains(&params.margin)) {
         return bad("margin", params.margin, "in [0, 50] spacings");
+    }
+    if params.lattice_class_parents == 0 || params.lattice_class_parents > 4_000_000 {
+        return bad("lattice_class_parents", params.lattice_class_parents as f64, "in 1 … 4 000 000");
     }
     if params.lattice_generations > MAX_LATTICE_GENERATIONS {
         return bad("lattice_generations", f64::from(params.lattice_generations), "0 to 3");
@@ -668,11 +705,64 @@ pub(super) fn fractional_children(
     }
 }
 
+/// What the lattice guard of one column reads.
+#[derive(Clone, Copy)]
+struct Guarded<'a> {
+    /// Per slot (rows × column, row-major): the share of the tiling's parents that read its
+    /// row ([`KeyDesign::row_frequencies`]).
+    shares: &'a [f64],
+    /// The window whose points give the guard its classes
+    /// ([`BakeParams::lattice_class_parents`]).
+    classes: &'a Window,
+}
+
+/// The lattice guards of `column` ([`super::lattice_guard`]): the column's own, and when
+/// `halfway` the one halfway to the column below, where the sampler interpolates (the last
+/// rank emitted by half the parents, so half its share). Their classes come from
+/// `guarded.classes`, their band and lattice from `window` (window units), and their powers
+/// are per `counted` points, the bake window's.
+fn lattice_guards(
+    guarded: Guarded,
+    window: &Window,
+    column: usize,
+    params: &BakeParams,
+    counted: f64,
+    halfway: bool,
+) -> Result<(LatticeGuard, Option<LatticeGuard>), BakeError> {
+    let spacing = window.spacing(column);
+    // The reciprocal lattice of the hexes `lattice_generations` levels up contains those of
+    // every level below it (their lattices contain its lattice), so watching it watches all.
+    let watched = [WatchedLattice {
+        basis: window.hex_lattice(params.lattice_generations).map_err(TraverseError::from)?,
+        k_lo: LATTICE_K_LO_OVER_SQRT_N / spacing,
+        k_hi: LATTICE_K_HI_OVER_SQRT_N / spacing,
+    }];
+    let classes = guarded.classes;
+    let count = classes.len() * column;
+    let centroids: Vec<DVec2> = (0..count).map(|i| classes.child(i / column, i % column)).collect();
+    let mask: Vec<bool> = (0..count).map(|i| classes.is_inner(i / column)).collect();
+    let slot_of = |i: usize| classes.row(i / column) * column + i % column;
+    let guard = |shares: &[f64]| {
+        let weights = ClassWeights::Shares { shares, points: counted };
+        LatticeGuard::new(&watched, &centroids, &mask, slot_of, weights, params.lattice_target)
+    };
+    let own = guard(guarded.shares);
+    let halfway = halfway.then(|| {
+        let shares: Vec<f64> = guarded
+            .shares
+            .iter()
+            .enumerate()
+            .map(|(s, f)| f * if s % column == column - 1 { 0.5 } else { 1.0 })
+            .collect();
+        guard(&shares)
+    });
+    Ok((own, halfway))
+}
+
 /// Tied descent of one column's offsets (`offsets`: rows × column, row-major), each kept
 /// within `space.1` per axis of its start `space.0[slot]` (the stored range).
-/// `slot_shares`: per slot (rows × column, row-major), the share of the tiling's parents that
-/// read its row (the lattice guard's weights), Some exactly when the guard is on
-/// (`params.lattice_generations` positive). `lower`: the offsets of the column below
+/// `guarded`: Some exactly when the lattice guard is on (`params.lattice_generations`
+/// positive), with its classes' window and weights. `lower`: the offsets of the column below
 /// (rows × (column − 1)) when the lattice guard (halfway to it, where the sampler
 /// interpolates, [`crate::sampling::between_columns`]) or [`BakeParams::between`] reads
 /// them; None for column 1.
@@ -682,7 +772,7 @@ fn optimize_column(
     column: usize,
     forces_of: &Forces,
     params: &BakeParams,
-    slot_shares: Option<&[f64]>,
+    guarded: Option<Guarded>,
     lower: Option<&[DVec2]>,
     offsets: &mut [DVec2],
     (starts, reach): (&[DVec2], f64),
@@ -711,34 +801,27 @@ fn optimize_column(
     let mut sum = vec![DVec2::ZERO; offsets.len()];
     let mut count = vec![0u32; offsets.len()];
     let mut guard = PeakGuard::new();
-    // The reciprocal lattice of the hexes `lattice_generations` levels up contains those of
-    // every level below it (their lattices contain its lattice), so watching it watches all.
-    let watched = match slot_shares {
-        Some(_) => {
-            let [a1, a2] = window.hex_lattice(params.lattice_generations).map_err(TraverseError::from)?;
-            Some(WatchedLattice {
-                basis: [a1 * scale, a2 * scale],
-                k_lo: LATTICE_K_LO_OVER_SQRT_N / spacing,
-                k_hi: LATTICE_K_HI_OVER_SQRT_N / spacing,
-            })
-        }
+    let counted = mask.iter().filter(|m| **m).count() as f64;
+    let mut lattice_guards = match guarded {
+        Some(guarded) => Some(lattice_guards(guarded, window, column, params, counted, lower.is_some())?),
         None => None,
     };
-    // Built from the first iteration's points (the classes do not change with the offsets).
-    let mut lattice_guard: Option<LatticeGuard> = None;
-    // Halfway to the column below: ranks < column − 1 at the mean of the two columns' offsets
-    // (half of a move of this column's entry moves them), the last rank as in this column but
-    // emitted by half the parents (half its share).
-    let halfway = slot_shares.zip(lower);
-    let mut halfway_guard: Option<LatticeGuard> = None;
-    let halfway_shares: Vec<f64> = halfway
-        .iter()
-        .flat_map(|(shares, _)| {
-            shares.iter().enumerate().map(|(s, f)| f * if s % column == column - 1 { 0.5 } else { 1.0 })
-        })
-        .collect();
-    let mut halfway_points = vec![DVec2::ZERO; if halfway.is_some() { n } else { 0 }];
-    let mut halfway_moves = vec![DVec2::ZERO; if halfway.is_some() { offsets.len() } else { 0 }];
+    if let Some((own, halfway)) = &mut lattice_guards {
+        // The slots whose points the window counts often enough to move them.
+        let mut shown = vec![0u32; offsets.len()];
+        for p in (0..parents).filter(|&p| window.is_inner(p)) {
+            (0..column).for_each(|i| shown[window.row(p) * column + i] += 1);
+        }
+        let held = |s: usize| shown[s] < params.min_count.max(1);
+        own.hold(held);
+        if let Some(halfway) = halfway {
+            halfway.hold(held);
+        }
+    }
+    // The guards' moves (window units) and the offsets halfway to the column below.
+    let mut lattice_moves = vec![DVec2::ZERO; if guarded.is_some() { offsets.len() } else { 0 }];
+    let mut halfway_offsets = vec![DVec2::ZERO; if guarded.is_some() { offsets.len() } else { 0 }];
+    let mut halfway_moves = vec![DVec2::ZERO; if guarded.is_some() { offsets.len() } else { 0 }];
     // Window units → the torus.
     let to_torus =
         |p: usize, i: usize, offset: DVec2| (window.child(p, i) + offset - lo) * scale + DVec2::splat(0.1);
@@ -773,35 +856,22 @@ fn optimize_column(
         if params.peak_check_every > 0 {
             guard.suppress(&points, &mask, slot_of, &mut guard_moves, check);
         }
-        if let (Some(watched), Some(shares)) = (&watched, slot_shares) {
-            lattice_guard
-                .get_or_insert_with(|| {
-                    let watched = std::slice::from_ref(watched);
-                    LatticeGuard::new(watched, &points, &mask, slot_of, Some(shares), params.lattice_target)
-                })
-                .suppress(&points, &mut guard_moves);
-        }
-        if let (Some(watched), Some((_, lower))) = (&watched, halfway) {
-            let below = column - 1;
-            for p in 0..parents {
-                let row = window.row(p);
-                for i in 0..column {
-                    let own = offsets[row * column + i];
-                    let offset = if i < below { 0.5 * (own + lower[row * below + i]) } else { own };
-                    halfway_points[p * column + i] = to_torus(p, i, offset);
+        if let Some((own, halfway)) = &mut lattice_guards {
+            lattice_moves.fill(DVec2::ZERO);
+            own.suppress(offsets, &mut lattice_moves);
+            if let (Some(halfway), Some(lower)) = (halfway, lower) {
+                // Ranks < column − 1 at the mean of the two columns' offsets (half of a move
+                // of this column's entry moves them), the last rank as in this column.
+                let below = column - 1;
+                for (s, h) in halfway_offsets.iter_mut().enumerate() {
+                    let (row, i) = (s / column, s % column);
+                    *h = if i < below { 0.5 * (offsets[s] + lower[row * below + i]) } else { offsets[s] };
                 }
-            }
-            halfway_moves.fill(DVec2::ZERO);
-            halfway_guard
-                .get_or_insert_with(|| {
-                    let watched = std::slice::from_ref(watched);
-                    let (shares, target) = (Some(halfway_shares.as_slice()), params.lattice_target);
-                    LatticeGuard::new(watched, &halfway_points, &mask, slot_of, shares, target)
-                })
-                .suppress(&halfway_points, &mut halfway_moves);
-            // The entry move that makes the halfway points move as the guard asks.
-            for (s, (g, h)) in guard_moves.iter_mut().zip(&halfway_moves).enumerate() {
-                *g += if s % column < below { 2.0 * *h } else { *h };
+                halfway_moves.fill(DVec2::ZERO);
+                halfway.suppress(&halfway_offsets, &mut halfway_moves);
+                for (s, (m, h)) in lattice_moves.iter_mut().zip(&halfway_moves).enumerate() {
+                    *m += if s % column < below { 2.0 * *h } else { *h };
+                }
             }
         }
         forces_of.compute(column, &mut grid, &points, spacing, &mask, &mut forces);
@@ -851,11 +921,17 @@ fn optimize_column(
         // Moves in torus units, turned into window units below; a slot moves by its mean
         // force over its points and the weighted configurations.
         let s = forces_of.step(column, t, params.iterations, spacing, rms);
-        for ((((o, &f), &c), &start), &g) in
-            offsets.iter_mut().zip(&sum).zip(&count).zip(starts).zip(&guard_moves)
+        // The lattice guard moves only the slots the window shows, as the forces do: its
+        // classes come from a larger window, so the rows the window does not show count in its
+        // sums, but nothing would hold their local spectrum if it moved them (column 16 at
+        // target 1.5: N = 4096 P_low 0.036 when it did, 0.021 when not).
+        let guarding = !lattice_moves.is_empty();
+        for (slot, ((((o, &f), &c), &start), &g)) in
+            offsets.iter_mut().zip(&sum).zip(&count).zip(starts).zip(&guard_moves).enumerate()
         {
             if c >= params.min_count.max(1) {
                 let moved = *o + (f * (s / (f64::from(c) * weights)) + g) / scale - start;
+                let moved = if guarding { moved + lattice_moves[slot] } else { moved };
                 *o = start + moved.clamp(DVec2::splat(-reach), DVec2::splat(reach));
             }
         }

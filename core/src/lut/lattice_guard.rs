@@ -30,6 +30,16 @@
 //! iteration measures every vector of the band, whatever the number above the target, at a
 //! cost of a few hundred operations per class.
 //!
+//! # Which classes
+//!
+//! A class is a property of the tiling, not of a window: a slot's points are congruent
+//! wherever they lie. So the classes can come from any region in which the slots occur, and
+//! a bake takes them from a window much larger than the one it optimizes (the rows a window
+//! of 20 000 parents shows hold 74 % of the tiling's parents at column 16; the rest would keep
+//! their peaks, measured at 10⁶ points as about a sixth of the unguarded amplitude). The
+//! bake moves only the slots its window shows: the others count in the sums at their
+//! offsets, and the shown ones cancel their share.
+//!
 //! # The step
 //!
 //! For each g above the target, the move of slot s is −η_g·∂P/∂o_s with P = |S(g)|²/n,
@@ -64,6 +74,10 @@ use crate::spectrum::{C64, half_index};
 /// difference of two children's places (≈ 10⁻³ of a lattice cell and more).
 const CONGRUENCE_STEPS: f64 = (1u64 << 30) as f64;
 
+/// The largest mean phase change (radians) one step of the guard gives a class at the top of
+/// its band: small enough for the step's first-order prediction to hold.
+const MAX_TURN: f64 = 0.5;
+
 /// A lattice whose reciprocal vectors a [`LatticeGuard`] watches: one of the tiling's hex
 /// lattices (the parents' or the grandparents' hexes), on which the tiling's own structure
 /// puts Bragg peaks.
@@ -95,6 +109,8 @@ struct Watch {
     reciprocal: [DVec2; 2],
     /// Largest |m1|, |m2| in the band: the transforms' K.
     kmax: usize,
+    /// The band's top frequency (cycles per unit).
+    k_hi: f64,
     /// The band: integer coordinates (m1, m2) of its vectors, one of each ±m pair (m1 > 0, or
     /// m1 = 0 < m2), with their half-plane index for K = `kmax`.
     band: Vec<([i32; 2], usize)>,
@@ -102,19 +118,42 @@ struct Watch {
     active: Vec<[i32; 2]>,
 }
 
+/// How a [`LatticeGuard`] weighs its classes.
+#[derive(Clone, Copy, Debug)]
+pub enum ClassWeights<'a> {
+    /// Every counted point weighs 1: the spectrum of these points.
+    Points,
+    /// Slot s weighs `shares[s]` in all, shared by its classes in proportion to their
+    /// points, and the weights are scaled to sum to `points`: the spectrum of a region of
+    /// `points` points in which the slots occur in proportion to the shares (a bake passes the
+    /// rows' shares of the whole tiling, [`super::KeyDesign::row_frequencies`], and its
+    /// window's number of points, so that the peaks pushed down are those of any large
+    /// region, at the window's scale of power, not those of the window's own row counts,
+    /// which a few hundred reciprocal vectors can be fitted to).
+    Shares {
+        /// Per slot: its share (slots beyond the slice, or with share 0, weigh nothing).
+        shares: &'a [f64],
+        /// The number of points the powers are per.
+        points: f64,
+    },
+}
+
 /// The watched lattices of one column's bake, with the classes of its counted points.
 #[derive(Clone, Debug)]
 pub struct LatticeGuard {
     watches: Vec<Watch>,
-    /// Per class: the index of one of its points (its representative).
-    representative: Vec<usize>,
+    /// Per class: the place of its points at zero offset (their centroid, any unit the
+    /// lattices are given in).
+    base: Vec<DVec2>,
     /// Per class: the slot (table entry) its points move with.
     slot: Vec<usize>,
-    /// Per class: its weight, its number of counted points unless `slot_weights` said otherwise.
+    /// Per class: whether its slot is held (counted in the sums, never moved).
+    held: Vec<bool>,
+    /// Per class: its weight (its number of counted points with [`ClassWeights::Points`]).
     weight: Vec<f64>,
     /// Per class: weight².
     weight_sq: Vec<f64>,
-    /// Σ weight: the number of counted points, n (0 if no weight is positive).
+    /// Σ weight: n, the number of points the powers are per (0 if no weight is positive).
     total: f64,
     /// Σ weight².
     total_sq: f64,
@@ -124,24 +163,20 @@ pub struct LatticeGuard {
 
 impl LatticeGuard {
     /// A guard of `lattices` (degenerate ones, or with an empty band, are ignored) for the
-    /// counted points (`mask`) of `points`, each moving with table entry `slot_of(index)`,
-    /// pushing every watched vector down to power `target` (> 0; [`TARGET_POWER`] is the
-    /// peak guard's). The classes are taken from these positions: the guard assumes every
-    /// later position set moves each slot's points by one common offset, as a table does.
+    /// counted points (`mask`) of `centroids` (the points' places at zero offset), each
+    /// moving with table entry `slot_of(index)`, pushing every watched vector down to power
+    /// `target` (> 0; [`TARGET_POWER`] is the peak guard's). A point is at its centroid plus
+    /// its slot's offset, as with a table; the classes do not depend on the offsets.
     ///
-    /// `slot_weights`: None weighs every point by 1 (the spectrum of these points). Some(w)
-    /// gives slot s the total weight `w[s]` instead, shared by its classes in proportion to
-    /// their points, all scaled to sum to the number of counted points: the spectrum of a
-    /// region in which the slots occur in proportion to w (a bake passes the rows' shares of
-    /// the whole tiling, [`super::KeyDesign::row_frequencies`], so that the peaks pushed down
-    /// are those of any large region, not of the window's own row counts, which a few
-    /// hundred reciprocal vectors can be fitted to).
+    /// The points need not be a bake's window: any region of the tiling in which every slot
+    /// of interest occurs gives the same classes (a slot's points are congruent wherever they
+    /// are), and with [`ClassWeights::Shares`] the same weights.
     pub fn new(
         lattices: &[WatchedLattice],
-        points: &[DVec2],
+        centroids: &[DVec2],
         mask: &[bool],
         slot_of: impl Fn(usize) -> usize,
-        slot_weights: Option<&[f64]>,
+        weights: ClassWeights,
         target: f64,
     ) -> LatticeGuard {
         let watches: Vec<Watch> = lattices
@@ -155,28 +190,29 @@ impl LatticeGuard {
         let mut index: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
         let mut guard = LatticeGuard {
             watches,
-            representative: Vec::new(),
+            base: Vec::new(),
             slot: Vec::new(),
+            held: Vec::new(),
             weight: Vec::new(),
             weight_sq: Vec::new(),
             total: 0.0,
             total_sq: 0.0,
             target,
         };
-        for (i, p) in points.iter().enumerate().filter(|&(i, _)| mask[i]) {
+        for (i, p) in centroids.iter().enumerate().filter(|&(i, _)| mask[i]) {
             let key: Vec<u64> =
                 guard.watches.iter().flat_map(|w| w.reciprocal.map(|b| congruence(b.dot(*p)))).collect();
             let slot = slot_of(i);
             let class = *index.entry((slot, key)).or_insert_with(|| {
-                guard.representative.push(i);
+                guard.base.push(*p);
                 guard.slot.push(slot);
+                guard.held.push(false);
                 guard.weight.push(0.0);
                 guard.weight.len() - 1
             });
             guard.weight[class] += 1.0;
         }
-        let counted: f64 = guard.weight.iter().sum();
-        if let Some(slot_weights) = slot_weights {
+        if let ClassWeights::Shares { shares: slot_weights, points: counted } = weights {
             let mut in_slot: HashMap<usize, f64> = HashMap::new();
             for (&slot, &w) in guard.slot.iter().zip(&guard.weight) {
                 *in_slot.entry(slot).or_default() += w;
@@ -194,6 +230,13 @@ impl LatticeGuard {
         guard
     }
 
+    /// Holds the slots for which `held` is true: they count in the sums at the offsets given
+    /// and get no move, and the step is fitted to the moves of the others (a bake holds the
+    /// slots its window does not show, whose local spectrum nothing else would keep).
+    pub fn hold(&mut self, held: impl Fn(usize) -> bool) {
+        self.held = self.slot.iter().map(|&s| held(s)).collect();
+    }
+
     /// Number of classes (points congruent modulo every watched lattice, in one slot).
     pub fn class_count(&self) -> usize {
         self.weight.len()
@@ -205,25 +248,66 @@ impl LatticeGuard {
         self.watches.iter().flat_map(|w| w.active.iter().map(|m| vector(w.reciprocal, *m))).collect()
     }
 
-    /// Measures every vector of every watched band and adds to `moves[slot]` (torus units)
-    /// the damped first-order step that brings each one above the target down to it.
-    /// `points` are the positions of [`LatticeGuard::new`]'s points now. Returns the largest
-    /// power measured before the step.
-    pub fn suppress(&mut self, points: &[DVec2], moves: &mut [DVec2]) -> f64 {
+    /// Measures every vector of every watched band with the slots at `offsets` and adds to
+    /// `moves[slot]` (the unit of the centroids) the damped first-order step that brings each
+    /// one above the target down to it. Returns the largest power measured before the step.
+    pub fn suppress(&mut self, offsets: &[DVec2], moves: &mut [DVec2]) -> f64 {
         if self.total == 0.0 {
             return 0.0;
         }
         let mut worst = 0.0f64;
         for w in 0..self.watches.len() {
-            let [b1, b2] = self.watches[w].reciprocal;
-            let u: Vec<DVec2> = self
-                .representative
-                .par_iter()
-                .map(|&i| wrap_point(DVec2::new(b1.dot(points[i]), b2.dot(points[i]))))
-                .collect();
+            let u = self.lattice_coordinates(w, offsets);
             worst = worst.max(self.push_down(w, &u, moves));
         }
         worst
+    }
+
+    /// The power |S(g)|²/n of every vector g of every watched band (cycles per torus unit,
+    /// one of each ±g pair) with the slots at `offsets`: the spectrum of any large region of
+    /// these slots at their lattice vectors, whose powers grow in proportion to the region's
+    /// number of points (N/n times these at N points).
+    pub fn band_powers(&self, offsets: &[DVec2]) -> Vec<(DVec2, f64)> {
+        if self.total == 0.0 {
+            return Vec::new();
+        }
+        let mut out = Vec::new();
+        for w in 0..self.watches.len() {
+            let u = self.lattice_coordinates(w, offsets);
+            let watch = &self.watches[w];
+            let s = self.transform(watch.kmax, &u, &self.weight, 1.0);
+            out.extend(
+                watch.band.iter().map(|&(m, i)| (vector(watch.reciprocal, m), s[i].norm_sqr() / self.total)),
+            );
+        }
+        out
+    }
+
+    /// The power a watched vector has on average when the classes' phases are unrelated:
+    /// Σw²/Σw (1 when every class is one point of weight 1).
+    pub fn incoherent_power(&self) -> f64 {
+        if self.total > 0.0 { self.total_sq / self.total } else { 0.0 }
+    }
+
+    /// The classes' coordinates (mod 1) in watch `w`'s lattice, the slots at `offsets`.
+    fn lattice_coordinates(&self, w: usize, offsets: &[DVec2]) -> Vec<DVec2> {
+        let [b1, b2] = self.watches[w].reciprocal;
+        self.base
+            .par_iter()
+            .zip(&self.slot)
+            .map(|(&c, &s)| {
+                let x = c + offsets[s];
+                wrap_point(DVec2::new(b1.dot(x), b2.dot(x)))
+            })
+            .collect()
+    }
+
+    /// Σ_c weight_c·e^{−2πi·factor·m·u_c} on the half plane of |m_i| ≤ `kmax`.
+    fn transform(&self, kmax: usize, u: &[DVec2], weight: &[f64], factor: f64) -> Vec<C64> {
+        let mut out = vec![C64::new(0.0, 0.0); (kmax + 1) * (2 * kmax + 1)];
+        let mut scratch = Vec::new();
+        nufft_half_into(u, Some(weight), kmax, factor, &mut scratch, &mut out, |d, f| *d = f);
+        out
     }
 
     /// Measures watch `w`'s band, records the vectors above the target as active and adds
@@ -235,11 +319,8 @@ impl LatticeGuard {
         let half = (kmax + 1) * (2 * kmax + 1);
         let zero = C64::new(0.0, 0.0);
         // S(m) = Σ_c w_c·e^{−2πi m·u_c} and T(m) = Σ_c w_c²·e^{−4πi m·u_c} (step 2).
-        let mut s = vec![zero; half];
-        let mut t = vec![zero; half];
-        let mut scratch = Vec::new();
-        nufft_half_into(u, Some(&self.weight), kmax, 1.0, &mut scratch, &mut s, |d, f| *d = f);
-        nufft_half_into(u, Some(&self.weight_sq), kmax, 2.0, &mut scratch, &mut t, |d, f| *d = f);
+        let s = self.transform(kmax, u, &self.weight, 1.0);
+        let t = self.transform(kmax, u, &self.weight_sq, 2.0);
         let n = self.total;
         let scale = 2.0 * std::f64::consts::TAU / n;
         let mut worst = 0.0f64;
@@ -266,15 +347,57 @@ impl LatticeGuard {
             }
         }
         if !active.is_empty() {
-            // Each class's move −w_c·Σ_g c_g·Im(S̄_g·e^{−2πi m_g·u_c}).
+            // Each class's move −w_c·Σ_g c_g·Im(S̄_g·e^{−2πi m_g·u_c}), summed per slot.
             let fx = nufft_type2_half(u, &bx, kmax);
             let fy = nufft_type2_half(u, &by, kmax);
-            for (((x, y), &weight), &slot) in fx.iter().zip(&fy).zip(&self.weight).zip(&self.slot) {
-                moves[slot] -= DVec2::new(x.im, y.im) * weight;
+            let mut step = vec![DVec2::ZERO; moves.len()];
+            for ((((x, y), &weight), &slot), &held) in
+                fx.iter().zip(&fy).zip(&self.weight).zip(&self.slot).zip(&self.held)
+            {
+                if !held {
+                    step[slot] -= DVec2::new(x.im, y.im) * weight;
+                }
+            }
+            let alpha = self.step_length(w, u, &s, &step, &active);
+            for (m, d) in moves.iter_mut().zip(&step) {
+                *m += *d * alpha;
             }
         }
         self.watches[w].active = active;
         worst
+    }
+
+    /// The length α ∈ [0, 1] of the summed step `step` (per slot) of watch `w` (classes at
+    /// lattice coordinates `u`, transform `s`): each vector's step is Polyak's for it alone,
+    /// and the vectors share the slots, so their sum overshoots when many are active (at the
+    /// great-grandparents' lattice tens of thousands: the sum moved slots by a third of a
+    /// spacing per iteration and the bake never settled). α is the least-squares fit of the
+    /// first-order prediction P_g + α·δP_g to the target over the active vectors, with
+    /// δP_g = (4π/n)·Im(S̄_g·g·D(g)) and D(g) = Σ_c w_c·d_c·e^{−2πi g·x_c} (two more type-1
+    /// transforms), then capped so that no class turns by more than [`MAX_TURN`] radians at
+    /// the band's top frequency on average (the prediction is first order).
+    fn step_length(&self, w: usize, u: &[DVec2], s: &[C64], step: &[DVec2], active: &[[i32; 2]]) -> f64 {
+        let watch = &self.watches[w];
+        let dx: Vec<f64> = self.weight.iter().zip(&self.slot).map(|(w, &c)| w * step[c].x).collect();
+        let dy: Vec<f64> = self.weight.iter().zip(&self.slot).map(|(w, &c)| w * step[c].y).collect();
+        let ddx = self.transform(watch.kmax, u, &dx, 1.0);
+        let ddy = self.transform(watch.kmax, u, &dy, 1.0);
+        let n = self.total;
+        let scale = 2.0 * std::f64::consts::TAU / n;
+        let (mut num, mut den) = (0.0, 0.0);
+        for &m in active {
+            let i = half_index(watch.kmax, m[0].into(), m[1].into());
+            let g = vector(watch.reciprocal, m);
+            let predicted = scale * (s[i].conj() * (ddx[i] * g.x + ddy[i] * g.y)).im;
+            let excess = s[i].norm_sqr() / n - self.target;
+            num -= excess * predicted;
+            den += predicted * predicted;
+        }
+        let fit = if den > 0.0 && num.is_finite() { (num / den).clamp(0.0, 1.0) } else { 0.0 };
+        let mean_sq =
+            self.weight.iter().zip(&self.slot).map(|(w, &c)| w * step[c].length_squared()).sum::<f64>() / n;
+        let turn = std::f64::consts::TAU * watch.k_hi * mean_sq.sqrt();
+        if turn > 0.0 { fit.min(MAX_TURN / turn) } else { fit }
     }
 }
 
@@ -299,7 +422,7 @@ impl Watch {
         let kmax =
             ms.iter().map(|m| m[0].unsigned_abs().max(m[1].unsigned_abs()) as usize).max().unwrap_or(0);
         let band = ms.into_iter().map(|m| (m, half_index(kmax, m[0].into(), m[1].into()))).collect();
-        Watch { reciprocal, kmax, band, active: Vec::new() }
+        Watch { reciprocal, kmax, k_hi: lattice.k_hi, band, active: Vec::new() }
     }
 }
 
@@ -367,20 +490,21 @@ mod tests {
         assert!(detection.peaks().is_empty(), "detection finds {:?}", detection.peaks());
         let run = |watch: bool| {
             let watched: &[WatchedLattice] = if watch { &[lattice] } else { &[] };
-            let mut guard = LatticeGuard::new(watched, &points, &mask, |i| i, None, TARGET_POWER);
-            let mut p = points.clone();
+            let mut guard =
+                LatticeGuard::new(watched, &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
+            let mut offsets = vec![DVec2::ZERO; points.len()];
             let mut found = 0;
             for t in 0..30 {
-                let mut moves = vec![DVec2::ZERO; p.len()];
-                guard.suppress(&p, &mut moves);
+                let mut moves = vec![DVec2::ZERO; offsets.len()];
+                guard.suppress(&offsets, &mut moves);
                 if t == 0 {
                     found = guard.active().len();
                 }
-                for (q, m) in p.iter_mut().zip(&moves) {
-                    *q += *m;
+                for (o, m) in offsets.iter_mut().zip(&moves) {
+                    *o += *m;
                 }
             }
-            (found, p)
+            (found, points.iter().zip(&offsets).map(|(p, o)| *p + *o).collect::<Vec<_>>())
         };
         let (found, moved) = run(true);
         // 18 of each ±g pair in the band (shells at 1, √3, 2, √7 and 3 times the first).
@@ -405,6 +529,38 @@ mod tests {
         assert!(power_at(&unmoved, first) > 50.0);
     }
 
+    /// Held slots count in the sums and never move; the others bring the peaks down without
+    /// them. Control: unheld, those slots move.
+    #[test]
+    fn held_slots_stay_and_the_others_cancel_their_share() {
+        let (points, basis) = weak_lattice();
+        let mask = vec![true; points.len()];
+        let root_n = (points.len() as f64 / 0.64).sqrt();
+        let lattice = WatchedLattice { basis, k_lo: 0.5 * root_n, k_hi: 3.0 * root_n };
+        let first = DVec2::new(0.0, 2.0 / (3f64.sqrt() * 0.005));
+        let held = |s: usize| s.is_multiple_of(3);
+        let run = |hold: bool| {
+            let mut guard =
+                LatticeGuard::new(&[lattice], &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
+            if hold {
+                guard.hold(held);
+            }
+            let mut offsets = vec![DVec2::ZERO; points.len()];
+            for _ in 0..30 {
+                let mut moves = vec![DVec2::ZERO; offsets.len()];
+                guard.suppress(&offsets, &mut moves);
+                offsets.iter_mut().zip(&moves).for_each(|(o, m)| *o += *m);
+            }
+            offsets
+        };
+        let offsets = run(true);
+        assert!((0..points.len()).filter(|&s| held(s)).all(|s| offsets[s] == DVec2::ZERO));
+        let moved: Vec<DVec2> = points.iter().zip(&offsets).map(|(p, o)| *p + *o).collect();
+        assert!(power_at(&moved, first) < 2.0 * TARGET_POWER, "held: {}", power_at(&moved, first));
+        let free = run(false);
+        assert!((0..points.len()).filter(|&s| held(s)).any(|s| free[s] != DVec2::ZERO));
+    }
+
     /// The step computed over classes is the per-point one: points in threes at one place and
     /// slot (every slot one class), against the damped Polyak step summed point by point.
     #[test]
@@ -416,10 +572,11 @@ mod tests {
         let slot_of = |i: usize| i / 3;
         let root_n = (points.len() as f64 / 0.64).sqrt();
         let lattice = WatchedLattice { basis, k_lo: 0.3 * root_n, k_hi: 3.0 * root_n };
-        let mut guard = LatticeGuard::new(&[lattice], &points, &mask, slot_of, None, TARGET_POWER);
+        let mut guard =
+            LatticeGuard::new(&[lattice], &points, &mask, slot_of, ClassWeights::Points, TARGET_POWER);
         assert_eq!(guard.class_count(), base.len());
         let mut moves = vec![DVec2::ZERO; base.len()];
-        guard.suppress(&points, &mut moves);
+        guard.suppress(&vec![DVec2::ZERO; base.len()], &mut moves);
         let active = guard.active();
         assert!(active.len() >= 6, "{active:?}");
         // Reference: per vector, the per-slot gradient summed point by point.
@@ -443,13 +600,19 @@ mod tests {
                 *r -= *v * eta;
             }
         }
+        // The guard takes a length α ∈ (0, 1] of the summed step (`step_length`).
+        let dot = |a: &[DVec2], b: &[DVec2]| a.iter().zip(b).map(|(x, y)| x.dot(*y)).sum::<f64>();
+        let alpha = dot(&moves, &reference) / dot(&reference, &reference);
+        assert!(alpha > 0.0 && alpha <= 1.0 + 1e-9, "step length {alpha}");
+        let reference: Vec<DVec2> = reference.iter().map(|r| *r * alpha).collect();
         let scale = reference.iter().map(|v| v.length()).fold(0.0, f64::max);
         let error = moves.iter().zip(&reference).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
         assert!(scale > 0.0 && error < 1e-6 * scale, "step error {error} of {scale}");
         // Control: the same points as free points (one class each) give a different step.
-        let mut free = LatticeGuard::new(&[lattice], &points, &mask, |i| i, None, TARGET_POWER);
+        let mut free =
+            LatticeGuard::new(&[lattice], &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
         let mut free_moves = vec![DVec2::ZERO; points.len()];
-        free.suppress(&points, &mut free_moves);
+        free.suppress(&vec![DVec2::ZERO; points.len()], &mut free_moves);
         let summed: Vec<DVec2> = free_moves.chunks(3).map(|c| c.iter().sum()).collect();
         let error = summed.iter().zip(&reference).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
         assert!(error > 0.1 * scale, "free points' step {error} of {scale}");
@@ -481,11 +644,118 @@ mod tests {
             k_hi: 1.0,
         };
         let classes = |lattices: &[WatchedLattice]| {
-            LatticeGuard::new(lattices, &points, &mask, slot_of, None, TARGET_POWER).class_count()
+            LatticeGuard::new(lattices, &points, &mask, slot_of, ClassWeights::Points, TARGET_POWER)
+                .class_count()
         };
         assert!(slots.len() > 1000, "{} slots", slots.len());
         assert_eq!(classes(&[watched(1), watched(2), watched(3)]), slots.len());
         let four = classes(&[watched(4)]);
         assert!(four > slots.len() * 3 / 2, "{four} vs {}", slots.len());
+    }
+
+    /// Study (`--ignored --nocapture`): how far the slots' own freedom can take the coherent
+    /// powers of the lattice `G` generations above the children (default 3) down, whatever
+    /// the local spectrum. Column `COLUMN` (16) of the table `LOAD` (shipped `blue`) in a
+    /// bake window of `PARENTS` (20 000) parents; the band's powers at the table, then after
+    /// `ITER` (60) iterations of the guard alone at target `TARGET` (0.05), every move
+    /// applied. Powers are per window point (n); N/n times them at N points.
+    #[test]
+    #[ignore]
+    fn coherent_floor_study() {
+        use crate::lut::file::read_lut;
+        let var = |name: &str, default: f64| {
+            std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+        };
+        let lib = library(LibraryKey::default()).unwrap();
+        let loaded;
+        let lut = match std::env::var("LOAD") {
+            Ok(path) => {
+                loaded = read_lut(std::path::Path::new(&path), lib).unwrap();
+                &loaded
+            }
+            Err(_) => crate::lut::shipped::load("blue", lib).unwrap(),
+        };
+        let column = var("COLUMN", 16.0) as usize;
+        let parents = var("PARENTS", 20_000.0) as usize;
+        let generations = var("G", 3.0) as u32;
+        let target = var("TARGET", 0.05);
+        let iterations = var("ITER", 60.0) as usize;
+        let window = Window::build(lib, KeyDesign::Position, parents, DVec2::splat(0.5), 1, 4.5).unwrap();
+        let slot_of = |i: usize| window.row(i / column) * column + i % column;
+        let rows = KeyDesign::Position.row_frequencies(lib);
+        let shares: Vec<f64> = (0..rows.len() * column).map(|s| rows[s / column]).collect();
+        let mut offsets: Vec<DVec2> =
+            (0..shares.len()).map(|s| lut.row_offset(s / column, column, s % column)).collect();
+        let mask: Vec<bool> = (0..window.len() * column).map(|i| window.is_inner(i / column)).collect();
+        let centroids: Vec<DVec2> =
+            (0..window.len() * column).map(|i| window.child(i / column, i % column)).collect();
+        let mut seen = vec![false; rows.len()];
+        (0..window.len()).filter(|&p| window.is_inner(p)).for_each(|p| seen[window.row(p)] = true);
+        let covered: f64 = rows.iter().zip(&seen).filter(|(_, s)| **s).map(|(f, _)| f).sum();
+        let spacing = window.spacing(column);
+        let lattice = WatchedLattice {
+            basis: window.hex_lattice(generations).unwrap(),
+            k_lo: 0.5 / spacing,
+            k_hi: 3.0 / spacing,
+        };
+        // Powers per point of a window of 20 000 parents' worth of points, as in a bake.
+        let n = (20_000 * column) as f64;
+        let weights = ClassWeights::Shares { shares: &shares, points: n };
+        let mut guard = LatticeGuard::new(&[lattice], &centroids, &mask, slot_of, weights, target);
+        println!(
+            "column {column}, {parents} parents ({} inner), powers per {n} points, rows seen {} of {} (share {covered:.3}), {} classes, incoherent power {:.3}",
+            window.inner_count(),
+            seen.iter().filter(|s| **s).count(),
+            rows.iter().filter(|f| **f > 0.0).count(),
+            guard.class_count(),
+            guard.incoherent_power()
+        );
+        let report = |label: &str, offsets: &[DVec2], guard: &LatticeGuard| {
+            let powers = guard.band_powers(offsets);
+            let bands = [(0.5, 0.9), (0.9, 1.2), (1.2, 1.6), (1.6, 2.2), (2.2, 3.0)];
+            let mut line = format!("{label}: {} vectors", powers.len());
+            for (lo, hi) in bands {
+                let mut ps: Vec<f64> = powers
+                    .iter()
+                    .filter(|(g, _)| (lo..hi).contains(&(g.length() * spacing)))
+                    .map(|(_, p)| *p)
+                    .collect();
+                ps.sort_by(f64::total_cmp);
+                let mean = ps.iter().sum::<f64>() / ps.len().max(1) as f64;
+                let q = |f: f64| ps.get(((ps.len() as f64 - 1.0) * f) as usize).copied().unwrap_or(0.0);
+                line += &format!(" | {lo}-{hi}: mean {mean:.3} p90 {:.3} max {:.2}", q(0.9), q(1.0));
+            }
+            println!("{line}");
+        };
+        report("table", &offsets, &guard);
+        for t in 1..=iterations {
+            let mut moves = vec![DVec2::ZERO; offsets.len()];
+            guard.suppress(&offsets, &mut moves);
+            let reach = super::super::bake::MAX_MOVE_STEPS * super::super::table::quantum(lib, column);
+            offsets
+                .iter_mut()
+                .zip(&moves)
+                .for_each(|(o, m)| *o = (*o + *m).clamp(DVec2::splat(-reach), DVec2::splat(reach)));
+            if t % 10 == 0 || t == iterations {
+                report(&format!("guard alone, iteration {t}"), &offsets, &guard);
+            }
+        }
+        let table = lut.offsets();
+        let per_row = super::super::table::entries_per_row(lut.lambda());
+        let index = |s: usize| (s / column) * per_row + super::super::table::entry(column, s % column);
+        let (moved, counted) =
+            shares.iter().enumerate().filter(|(_, f)| **f > 0.0).fold((0.0, 0.0), |(m, c), (s, f)| {
+                (m + f * (offsets[s] - table[index(s)]).length_squared(), c + f)
+            });
+        println!("rms move (share-weighted) {:.4} spacings", (moved / counted).sqrt() / spacing);
+        if let Ok(out) = std::env::var("OUT") {
+            let mut all = table.clone();
+            (0..offsets.len()).for_each(|s| all[index(s)] = offsets[s]);
+            let guarded =
+                crate::lut::OffsetLut::from_offsets(lib, KeyDesign::Position, &all, lut.meta().clone())
+                    .unwrap();
+            crate::lut::file::write_lut(std::path::Path::new(&out), lib, &guarded).unwrap();
+            println!("wrote {out}");
+        }
     }
 }

@@ -18,7 +18,13 @@ fn lib() -> &'static RuleLibrary {
 /// A tiny GBN bake of every column (shape key): seconds. Columns 1 and 2 get larger
 /// windows (1 800 and 900 parents) from `min_points`.
 fn tiny_params() -> BakeParams {
-    BakeParams { parents: 600, min_points: 1_800, iterations: 8, ..BakeParams::quick(5) }
+    BakeParams {
+        parents: 600,
+        min_points: 1_800,
+        iterations: 8,
+        lattice_class_parents: 3_000,
+        ..BakeParams::quick(5)
+    }
 }
 
 fn tiny_meta() -> LutMeta {
@@ -167,10 +173,14 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
     // Each option: its parameters, the end of their metadata line, and the word that the
     // plain line lacks.
     for (params, line, word) in [
-        (BakeParams { lattice_generations: 2, ..tiny_params() }, " lattice_generations=2", "lattice"),
+        (
+            BakeParams { lattice_generations: 2, ..tiny_params() },
+            " lattice_generations=2 lattice_class_parents=3000",
+            "lattice",
+        ),
         (
             BakeParams { lattice_generations: 2, lattice_target: 0.5, ..tiny_params() },
-            " lattice_generations=2 lattice_target=0.5",
+            " lattice_generations=2 lattice_target=0.5 lattice_class_parents=3000",
             "lattice",
         ),
         (BakeParams { between: 1, ..tiny_params() }, " between=1 between_weight=1", "between"),

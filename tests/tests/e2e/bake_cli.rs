@@ -256,6 +256,8 @@ fn bad_targets_and_outputs_are_refused_before_baking() {
         ("gbn", ["--gbn-sigma", "NaN"], "kernel width NaN"),
         ("gbn", ["--gbn-sigma", "9:0.5,3:0.6"], "knot columns decreasing"),
         ("step:0.4", ["--gbn-sigma", "0.6"], "kernel width for a step target"),
+        ("gbn", ["--lattice-target", "2"], "lattice target without the guard"),
+        ("gbn", ["--lattice-class-parents", "1000"], "class window without the guard"),
     ] {
         let o = trihex(&[&["bake", "--target", target, "-o", out.to_str().unwrap()][..], &flags].concat());
         assert_refused(&o, what);
