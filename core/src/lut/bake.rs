@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::kernel_width::KernelWidth;
 use super::key::KeyDesign;
-use super::lattice_guard::{ClassWeights, LatticeGuard, WatchedLattice};
+use super::lattice_guard::{Class, ClassWeights, LatticeGuard, WatchedLattice, classify};
 use super::peaks::{PeakGuard, TARGET_POWER};
 use super::table::{
     LutMeta, MAX_STEPS, OffsetLut, TableError, column1_starts, entries_per_row, entry, quantum,
@@ -235,7 +235,7 @@ const LATTICE_K_HI_OVER_SQRT_N: f64 = 3.0;
 /// Parents of the window the lattice guard takes its classes from: enough that the rows it
 /// shows hold 99.9 % of the tiling's parents (column 16 of the default tiling: 14 911 of
 /// 15 059 rows; a bake window of 20 000 parents shows 9 219, 74 % of the parents, and leaves
-/// the rest of the rows' peaks where they were). Built in about 2 s, 0.5 GB.
+/// the rest of the rows' peaks where they were). Built and classified once per bake.
 pub const LATTICE_CLASS_PARENTS: usize = 320_000;
 
 /// Most fractional rank ranges per column ([`BakeParams::between`]).
@@ -478,8 +478,10 @@ pub fn bake_columns(
     let forces = Forces::new(objective)?;
     // Columns with the same window size share one window (built when first needed).
     let mut window: Option<(usize, Window)> = None;
-    // The lattice guard's classes, from one larger window (built when first needed).
-    let mut class_window: Option<Window> = None;
+    // The lattice guard's classes of every child rank, keyed row · λ + rank, from one larger
+    // window (classified when first needed: the classes of a child do not depend on the
+    // column, only their slot's number does).
+    let mut class_table: Option<Vec<Class>> = None;
     for &column in columns {
         let parents = params.parents_for(column);
         if window.as_ref().is_none_or(|(requested, _)| *requested != parents) {
@@ -510,18 +512,26 @@ pub fn bake_columns(
             Some(shares) => (0..rows * column).map(|s| shares[s / column]).collect(),
             None => Vec::new(),
         };
-        if row_shares.is_some() && class_window.is_none() {
+        if row_shares.is_some() && class_table.is_none() {
             let parents = params.lattice_class_parents;
-            class_window = Some(Window::build(
-                library,
-                design,
-                parents,
-                glam::DVec2::splat(0.5),
-                params.seed,
-                params.margin,
-            )?);
+            let classes =
+                Window::build(library, design, parents, glam::DVec2::splat(0.5), params.seed, params.margin)?;
+            let basis = classes.hex_lattice(params.lattice_generations).map_err(TraverseError::from)?;
+            let count = classes.len() * lambda;
+            let centroids: Vec<DVec2> = (0..count).map(|i| classes.child(i / lambda, i % lambda)).collect();
+            let mask: Vec<bool> = (0..count).map(|i| classes.is_inner(i / lambda)).collect();
+            let key = |i: usize| classes.row(i / lambda) * lambda + i % lambda;
+            class_table = Some(classify(&[basis], &centroids, &mask, key));
         }
-        let guarded = class_window.as_ref().map(|classes| Guarded { shares: &slot_shares, classes });
+        // This column's classes, keyed by its slots.
+        let column_classes: Vec<Class> = class_table
+            .iter()
+            .flatten()
+            .filter(|c| c.key % lambda < column)
+            .map(|c| Class { key: (c.key / lambda) * column + c.key % lambda, ..*c })
+            .collect();
+        let guarded =
+            class_table.is_some().then_some(Guarded { shares: &slot_shares, classes: &column_classes });
         optimize_column(
             window,
             column,
@@ -711,16 +721,16 @@ struct Guarded<'a> {
     /// Per slot (rows × column, row-major): the share of the tiling's parents that read its
     /// row ([`KeyDesign::row_frequencies`]).
     shares: &'a [f64],
-    /// The window whose points give the guard its classes
-    /// ([`BakeParams::lattice_class_parents`]).
-    classes: &'a Window,
+    /// The guard's classes, keyed by slot (from a window of
+    /// [`BakeParams::lattice_class_parents`] parents).
+    classes: &'a [Class],
 }
 
 /// The lattice guards of `column` ([`super::lattice_guard`]): the column's own, and when
 /// `halfway` the one halfway to the column below, where the sampler interpolates (the last
-/// rank emitted by half the parents, so half its share). Their classes come from
-/// `guarded.classes`, their band and lattice from `window` (window units), and their powers
-/// are per `counted` points, the bake window's.
+/// rank emitted by half the parents, so half its share). Their classes are
+/// `guarded.classes`, their band and lattice come from `window` (window units), and their
+/// powers are per `counted` points, the bake window's.
 fn lattice_guards(
     guarded: Guarded,
     window: &Window,
@@ -737,14 +747,9 @@ fn lattice_guards(
         k_lo: LATTICE_K_LO_OVER_SQRT_N / spacing,
         k_hi: LATTICE_K_HI_OVER_SQRT_N / spacing,
     }];
-    let classes = guarded.classes;
-    let count = classes.len() * column;
-    let centroids: Vec<DVec2> = (0..count).map(|i| classes.child(i / column, i % column)).collect();
-    let mask: Vec<bool> = (0..count).map(|i| classes.is_inner(i / column)).collect();
-    let slot_of = |i: usize| classes.row(i / column) * column + i % column;
     let guard = |shares: &[f64]| {
         let weights = ClassWeights::Shares { shares, points: counted };
-        LatticeGuard::new(&watched, &centroids, &mask, slot_of, weights, params.lattice_target)
+        LatticeGuard::from_classes(&watched, guarded.classes, weights, params.lattice_target)
     };
     let own = guard(guarded.shares);
     let halfway = halfway.then(|| {

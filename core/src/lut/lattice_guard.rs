@@ -161,6 +161,46 @@ pub struct LatticeGuard {
     target: f64,
 }
 
+/// Points that are congruent modulo every lattice of a [`classify`] and move with one key (a
+/// table entry, or anything that maps to one): their place at zero offset and their number.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Class {
+    /// The points' place at zero offset (one of them; the others differ by lattice vectors).
+    pub base: DVec2,
+    /// What they move with.
+    pub key: usize,
+    /// How many there are.
+    pub points: f64,
+}
+
+/// The classes of the counted points (`mask`) of `centroids` modulo every lattice of `bases`
+/// (each a basis; degenerate ones are ignored), each point keyed `key_of(index)`, in order
+/// of first occurrence.
+pub fn classify(
+    bases: &[[DVec2; 2]],
+    centroids: &[DVec2],
+    mask: &[bool],
+    key_of: impl Fn(usize) -> usize,
+) -> Vec<Class> {
+    let reciprocals: Vec<[DVec2; 2]> = bases
+        .iter()
+        .filter_map(|&basis| WatchedLattice { basis, k_lo: 0.0, k_hi: 0.0 }.reciprocal())
+        .collect();
+    let congruence = |t: f64| (wrap_unit(t) * CONGRUENCE_STEPS).round().rem_euclid(CONGRUENCE_STEPS) as u64;
+    let mut index: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
+    let mut classes: Vec<Class> = Vec::new();
+    for (i, p) in centroids.iter().enumerate().filter(|&(i, _)| mask[i]) {
+        let congruent: Vec<u64> = reciprocals.iter().flat_map(|b| b.map(|b| congruence(b.dot(*p)))).collect();
+        let key = key_of(i);
+        let class = *index.entry((key, congruent)).or_insert_with(|| {
+            classes.push(Class { base: *p, key, points: 0.0 });
+            classes.len() - 1
+        });
+        classes[class].points += 1.0;
+    }
+    classes
+}
+
 impl LatticeGuard {
     /// A guard of `lattices` (degenerate ones, or with an empty band, are ignored) for the
     /// counted points (`mask`) of `centroids` (the points' places at zero offset), each
@@ -179,39 +219,36 @@ impl LatticeGuard {
         weights: ClassWeights,
         target: f64,
     ) -> LatticeGuard {
+        let bases: Vec<[DVec2; 2]> = lattices.iter().map(|l| l.basis).collect();
+        LatticeGuard::from_classes(lattices, &classify(&bases, centroids, mask, slot_of), weights, target)
+    }
+
+    /// [`LatticeGuard::new`] for classes already found by [`classify`] modulo (at least) the
+    /// watched lattices, keyed by slot: what a bake does, classifying its class window once
+    /// for every column.
+    pub fn from_classes(
+        lattices: &[WatchedLattice],
+        classes: &[Class],
+        weights: ClassWeights,
+        target: f64,
+    ) -> LatticeGuard {
         let watches: Vec<Watch> = lattices
             .iter()
             .filter(|l| l.k_hi > l.k_lo.max(0.0) && l.k_hi.is_finite())
             .filter_map(|l| l.reciprocal().map(|reciprocal| Watch::new(l, reciprocal)))
             .filter(|w| !w.band.is_empty())
             .collect();
-        let congruence =
-            |t: f64| (wrap_unit(t) * CONGRUENCE_STEPS).round().rem_euclid(CONGRUENCE_STEPS) as u64;
-        let mut index: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
         let mut guard = LatticeGuard {
             watches,
-            base: Vec::new(),
-            slot: Vec::new(),
-            held: Vec::new(),
-            weight: Vec::new(),
+            base: classes.iter().map(|c| c.base).collect(),
+            slot: classes.iter().map(|c| c.key).collect(),
+            held: vec![false; classes.len()],
+            weight: classes.iter().map(|c| c.points).collect(),
             weight_sq: Vec::new(),
             total: 0.0,
             total_sq: 0.0,
             target,
         };
-        for (i, p) in centroids.iter().enumerate().filter(|&(i, _)| mask[i]) {
-            let key: Vec<u64> =
-                guard.watches.iter().flat_map(|w| w.reciprocal.map(|b| congruence(b.dot(*p)))).collect();
-            let slot = slot_of(i);
-            let class = *index.entry((slot, key)).or_insert_with(|| {
-                guard.base.push(*p);
-                guard.slot.push(slot);
-                guard.held.push(false);
-                guard.weight.push(0.0);
-                guard.weight.len() - 1
-            });
-            guard.weight[class] += 1.0;
-        }
         if let ClassWeights::Shares { shares: slot_weights, points: counted } = weights {
             let mut in_slot: HashMap<usize, f64> = HashMap::new();
             for (&slot, &w) in guard.slot.iter().zip(&guard.weight) {
@@ -616,6 +653,37 @@ mod tests {
         let summed: Vec<DVec2> = free_moves.chunks(3).map(|c| c.iter().sum()).collect();
         let error = summed.iter().zip(&reference).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
         assert!(error > 0.1 * scale, "free points' step {error} of {scale}");
+    }
+
+    /// The classes of every child rank, filtered to the ranks below a column and renumbered
+    /// by its slots, are that column's own classes in the same order (what a bake does with
+    /// its class window); control: a lattice one level up gives other classes.
+    #[test]
+    fn all_rank_classes_filtered_to_a_column_are_the_columns_classes() {
+        let lib = library(LibraryKey::default()).unwrap();
+        let window = Window::build(lib, KeyDesign::Position, 2_000, DVec2::splat(0.5), 3, 2.0).unwrap();
+        let lambda = window.lambda();
+        let basis = window.hex_lattice(3).unwrap();
+        let all = |column: usize| {
+            let count = window.len() * column;
+            let centroids: Vec<DVec2> = (0..count).map(|i| window.child(i / column, i % column)).collect();
+            let mask: Vec<bool> = (0..count).map(|i| window.is_inner(i / column)).collect();
+            (centroids, mask)
+        };
+        let (centroids, mask) = all(lambda);
+        let table = classify(&[basis], &centroids, &mask, |i| window.row(i / lambda) * lambda + i % lambda);
+        for column in [1, 5, 36] {
+            let filtered: Vec<Class> = table
+                .iter()
+                .filter(|c| c.key % lambda < column)
+                .map(|c| Class { key: (c.key / lambda) * column + c.key % lambda, ..*c })
+                .collect();
+            let (centroids, mask) = all(column);
+            let slot_of = |i: usize| window.row(i / column) * column + i % column;
+            assert_eq!(filtered, classify(&[basis], &centroids, &mask, slot_of), "column {column}");
+            let coarser = classify(&[window.hex_lattice(4).unwrap()], &centroids, &mask, slot_of);
+            assert_ne!(filtered, coarser, "column {column}: control");
+        }
     }
 
     /// With the position key every slot of a bake window is one class modulo the parents', the
