@@ -804,7 +804,11 @@ fn optimize_column(
     let mut forces = Vec::with_capacity(n);
     let mut grid = TorusGrid::new();
     let mut sum = vec![DVec2::ZERO; offsets.len()];
+    // Per slot: the window's counted points that read it (the same at every iteration).
     let mut count = vec![0u32; offsets.len()];
+    for p in (0..parents).filter(|&p| window.is_inner(p)) {
+        (0..column).for_each(|i| count[window.row(p) * column + i] += 1);
+    }
     let mut guard = PeakGuard::new();
     let counted = mask.iter().filter(|m| **m).count() as f64;
     let mut lattice_guards = match guarded {
@@ -812,12 +816,8 @@ fn optimize_column(
         None => None,
     };
     if let Some((own, halfway)) = &mut lattice_guards {
-        // The slots whose points the window counts often enough to move them.
-        let mut shown = vec![0u32; offsets.len()];
-        for p in (0..parents).filter(|&p| window.is_inner(p)) {
-            (0..column).for_each(|i| shown[window.row(p) * column + i] += 1);
-        }
-        let held = |s: usize| shown[s] < params.min_count.max(1);
+        // Held: the slots the window counts too rarely to move them.
+        let held = |s: usize| count[s] < params.min_count.max(1);
         own.hold(held);
         if let Some(halfway) = halfway {
             halfway.hold(held);
@@ -881,17 +881,13 @@ fn optimize_column(
         }
         forces_of.compute(column, &mut grid, &points, spacing, &mask, &mut forces);
         sum.fill(DVec2::ZERO);
-        count.fill(0);
         let mut squares = 0.0;
-        let mut counted = 0usize;
         for p in (0..parents).filter(|&p| window.is_inner(p)) {
             let row = window.row(p);
             for i in 0..column {
                 let f = forces[p * column + i];
                 sum[row * column + i] += f;
-                count[row * column + i] += 1;
                 squares += f.length_squared();
-                counted += 1;
             }
         }
         // Rank range below + f: the ranks under the column below at offsets interpolated
@@ -922,7 +918,7 @@ fn optimize_column(
                 }
             }
         }
-        let rms = (squares / counted.max(1) as f64).sqrt();
+        let rms = (squares / counted.max(1.0)).sqrt();
         // Moves in torus units, turned into window units below; a slot moves by its mean
         // force over its points and the weighted configurations.
         let s = forces_of.step(column, t, params.iterations, spacing, rms);

@@ -511,6 +511,22 @@ mod tests {
         (points, basis)
     }
 
+    /// `iterations` steps of `guard` on `slots` slots from zero offsets, every move applied:
+    /// the number of vectors active at the first step and the offsets at the end.
+    fn iterate(guard: &mut LatticeGuard, slots: usize, iterations: usize) -> (usize, Vec<DVec2>) {
+        let mut offsets = vec![DVec2::ZERO; slots];
+        let mut found = 0;
+        for t in 0..iterations {
+            let mut moves = vec![DVec2::ZERO; slots];
+            guard.suppress(&offsets, &mut moves);
+            if t == 0 {
+                found = guard.active().len();
+            }
+            offsets.iter_mut().zip(&moves).for_each(|(o, m)| *o += *m);
+        }
+        (found, offsets)
+    }
+
     /// A watched lattice's peaks are found and brought down although detection misses them;
     /// control: without watching, they stay.
     #[test]
@@ -529,18 +545,7 @@ mod tests {
             let watched: &[WatchedLattice] = if watch { &[lattice] } else { &[] };
             let mut guard =
                 LatticeGuard::new(watched, &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
-            let mut offsets = vec![DVec2::ZERO; points.len()];
-            let mut found = 0;
-            for t in 0..30 {
-                let mut moves = vec![DVec2::ZERO; offsets.len()];
-                guard.suppress(&offsets, &mut moves);
-                if t == 0 {
-                    found = guard.active().len();
-                }
-                for (o, m) in offsets.iter_mut().zip(&moves) {
-                    *o += *m;
-                }
-            }
+            let (found, offsets) = iterate(&mut guard, points.len(), 30);
             (found, points.iter().zip(&offsets).map(|(p, o)| *p + *o).collect::<Vec<_>>())
         };
         let (found, moved) = run(true);
@@ -582,13 +587,7 @@ mod tests {
             if hold {
                 guard.hold(held);
             }
-            let mut offsets = vec![DVec2::ZERO; points.len()];
-            for _ in 0..30 {
-                let mut moves = vec![DVec2::ZERO; offsets.len()];
-                guard.suppress(&offsets, &mut moves);
-                offsets.iter_mut().zip(&moves).for_each(|(o, m)| *o += *m);
-            }
-            offsets
+            iterate(&mut guard, points.len(), 30).1
         };
         let offsets = run(true);
         assert!((0..points.len()).filter(|&s| held(s)).all(|s| offsets[s] == DVec2::ZERO));
