@@ -95,6 +95,17 @@ pub struct Args {
     /// times it there, so a lower target keeps larger sample sets clean. Default 4.
     #[arg(long, value_name = "P")]
     lattice_target: Option<f64>,
+    /// With --lattice-guard: make --lattice-target a ratio to the spectrum the bake aims at
+    /// (for gbn the GBN optimizer's own radial curve at 4096 points, for a spectrum target
+    /// the target; never below 0.02): a Bragg peak stands out where the spectrum is low, and
+    /// hides in its peak.
+    #[arg(long)]
+    lattice_relative: bool,
+    /// With --lattice-guard: the fraction of the guard's fitted step taken at each iteration,
+    /// in (0, 1] (default 1). Shorter steps disturb the local spectrum less for about the
+    /// same peak powers.
+    #[arg(long, value_name = "F")]
+    lattice_step: Option<f64>,
     /// With --lattice-guard: parents of the window the guard takes its classes from (every
     /// row it shows counts in the guard's sums). Default 320 000, which shows the rows of
     /// 99.9 % of the default tiling's parents; fewer build faster and leave rare rows' peaks.
@@ -155,6 +166,21 @@ pub fn run(args: &Args) -> Result<()> {
             bail!("--lattice-target {target}: needs --lattice-guard 1, 2 or 3");
         }
         params.lattice_target = target;
+    }
+    if args.lattice_relative {
+        if args.lattice_guard == 0 {
+            bail!("--lattice-relative: needs --lattice-guard 1, 2 or 3");
+        }
+        params.lattice_relative = true;
+    }
+    if let Some(step) = args.lattice_step {
+        if args.lattice_guard == 0 {
+            bail!("--lattice-step {step}: needs --lattice-guard 1, 2 or 3");
+        }
+        if !(step.is_finite() && step > 0.0 && step <= 1.0) {
+            bail!("--lattice-step {step}: must be in (0, 1]");
+        }
+        params.lattice_step = step;
     }
     if let Some(parents) = args.lattice_class_parents {
         if args.lattice_guard == 0 {

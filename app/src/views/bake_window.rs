@@ -52,6 +52,10 @@ pub struct BakeWindow {
     /// The power the lattice guard pushes every watched vector down to (`--lattice-target`,
     /// over the bake window's points).
     pub lattice_target: f64,
+    /// Whether the target is a ratio to the spectrum aimed at (`--lattice-relative`).
+    pub lattice_relative: bool,
+    /// The fraction of the guard's fitted step taken per iteration (`--lattice-step`).
+    pub lattice_step: f64,
     /// Parents of the window the lattice guard takes its classes from
     /// (`--lattice-class-parents`).
     pub lattice_class_parents: usize,
@@ -83,6 +87,8 @@ impl BakeWindow {
             gbn_sigma: String::new(),
             lattice_guard: quick.lattice_generations,
             lattice_target: quick.lattice_target,
+            lattice_relative: quick.lattice_relative,
+            lattice_step: quick.lattice_step,
             lattice_class_parents: quick.lattice_class_parents,
             path: "baked.thl".to_string(),
             running: None,
@@ -119,6 +125,8 @@ impl BakeWindow {
             iterations: self.iterations,
             lattice_generations: self.lattice_guard,
             lattice_target: self.lattice_target,
+            lattice_relative: self.lattice_relative,
+            lattice_step: self.lattice_step,
             lattice_class_parents: self.lattice_class_parents,
             ..BakeParams::quick(self.seed)
         };
@@ -244,6 +252,24 @@ impl BakeWindow {
                 .labelled_by(label.id)
                 .on_hover_text("the power every watched lattice vector is pushed down to");
                 ui.end_row();
+                ui.label("");
+                ui.add_enabled(
+                    self.lattice_guard > 0,
+                    egui::Checkbox::new(&mut self.lattice_relative, "relative to the target spectrum"),
+                )
+                .on_hover_text(
+                    "the target as a ratio to the spectrum aimed at (gbn: the optimizer's own at 4096 points), \
+                     at least 0.02: peaks stand out where the spectrum is low",
+                );
+                ui.end_row();
+                let label = ui.label("Guard step");
+                ui.add_enabled(
+                    self.lattice_guard > 0,
+                    egui::DragValue::new(&mut self.lattice_step).range(0.05..=1.0).speed(0.01),
+                )
+                .labelled_by(label.id)
+                .on_hover_text("the fraction of the guard's fitted step taken per iteration: shorter disturbs less");
+                ui.end_row();
                 let label = ui.label("Guard classes from");
                 ui.add_enabled(
                     self.lattice_guard > 0,
@@ -363,7 +389,8 @@ mod tests {
     }
 
     /// The kernel width and the lattice guard reach the bake: the file records them as
-    /// `trihex bake --gbn-sigma 0.55 --lattice-guard 2 --lattice-target 8 --lattice-class-parents 2000` would. Control: a
+    /// `trihex bake --gbn-sigma 0.55 --lattice-guard 2 --lattice-target 8 --lattice-relative
+    /// --lattice-step 0.5 --lattice-class-parents 2000` would. Control: a
     /// width for a target without a kernel, and a malformed one, are refused before baking.
     #[test]
     fn kernel_width_and_lattice_guard_reach_the_bake() {
@@ -377,6 +404,8 @@ mod tests {
             gbn_sigma: "0.55".into(),
             lattice_guard: 2,
             lattice_target: 8.0,
+            lattice_relative: true,
+            lattice_step: 0.5,
             lattice_class_parents: 2_000,
             path: path.display().to_string(),
             ..BakeWindow::new()
@@ -388,7 +417,9 @@ mod tests {
         let meta = read_lut(&path, lib()).expect("a valid table").meta().clone();
         assert!(meta.optimizer.contains("sigma_factor=0.55"), "{}", meta.optimizer);
         assert!(
-            meta.params.contains("lattice_generations=2 lattice_target=8 lattice_class_parents=2000"),
+            meta.params.contains(
+                "lattice_generations=2 lattice_target=8 lattice_relative=1 lattice_step=0.5 lattice_class_parents=2000"
+            ),
             "{}",
             meta.params
         );

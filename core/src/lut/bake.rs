@@ -28,6 +28,7 @@ use super::table::{
 use super::window::Window;
 use crate::DVec2;
 use crate::optimize::gbn::KERNEL_CUTOFF_SIGMAS;
+use crate::optimize::target::interpolate;
 use crate::optimize::{GbnParams, PairForces, PcfMatchError, Target, TorusGrid, gbn_forces};
 use crate::sampling::{between_columns, dither};
 use crate::tiling::RuleLibrary;
@@ -145,6 +146,17 @@ pub struct BakeParams {
     /// N/n times this at those vectors (n: the window's counted points). Default
     /// [`super::peaks::TARGET_POWER`]; finite and in [10⁻⁴, 10⁴].
     pub lattice_target: f64,
+    /// Make `lattice_target` a ratio to the spectrum the bake aims at: a watched vector at
+    /// f = |g|/√n is pushed down to `lattice_target` · max(P(f), [`RELATIVE_FLOOR`]), P the
+    /// objective's reference ([`reference_spectrum`]). N uniform samples show a Bragg peak of
+    /// power X against the spectrum around it, and METRICS.md's anisotropy is X's share of
+    /// the annulus's variance, so the same X is harmless in the blue-noise peak and stands
+    /// out where P is low (column 16, flat target 2: worst annulus +2.7 dB at 0.73 √N, where
+    /// P ≈ 0.03; relative target 2 with half steps: +1.6 dB, and the N = 4096 curve closer).
+    pub lattice_relative: bool,
+    /// The fraction of the lattice guard's fitted step taken at each iteration, in (0, 1]
+    /// ([`LatticeGuard::set_step_fraction`]).
+    pub lattice_step: f64,
     /// Parents of the window the lattice guard takes its classes from (see
     /// [`super::lattice_guard`]'s "Which classes"): the default, [`LATTICE_CLASS_PARENTS`],
     /// shows the rows that hold 99.9 % of the default tiling's parents. At most 4 000 000.
@@ -177,6 +189,8 @@ impl BakeParams {
             peak_check_every: 10,
             lattice_generations: 0,
             lattice_target: TARGET_POWER,
+            lattice_relative: false,
+            lattice_step: 1.0,
             lattice_class_parents: LATTICE_CLASS_PARENTS,
             between: 0,
             between_weight: 1.0,
@@ -195,9 +209,9 @@ impl BakeParams {
     }
 
     /// One line for the file's metadata (`lattice_generations` and `between` only when not
-    /// 0, `lattice_target` and `lattice_class_parents` only with the guard and when not the
-    /// default, so files baked
-    /// before they existed keep their bytes).
+    /// 0; `lattice_target`, `lattice_relative`, `lattice_step` and `lattice_class_parents`
+    /// only with the guard and when not the default, so files baked before they existed keep
+    /// their bytes).
     pub fn describe(&self) -> String {
         let mut line = format!(
             "parents={} min_points={} iterations={} margin={} min_count={} peak_check_every={}",
@@ -212,6 +226,12 @@ impl BakeParams {
             line.push_str(&format!(" lattice_generations={}", self.lattice_generations));
             if self.lattice_target != TARGET_POWER {
                 line.push_str(&format!(" lattice_target={}", self.lattice_target));
+            }
+            if self.lattice_relative {
+                line.push_str(" lattice_relative=1");
+            }
+            if self.lattice_step != 1.0 {
+                line.push_str(&format!(" lattice_step={}", self.lattice_step));
             }
             if self.lattice_class_parents != LATTICE_CLASS_PARENTS {
                 line.push_str(&format!(" lattice_class_parents={}", self.lattice_class_parents));
@@ -237,6 +257,39 @@ const LATTICE_K_HI_OVER_SQRT_N: f64 = 3.0;
 /// 15 059 rows; a bake window of 20 000 parents shows 9 219, 74 % of the parents, and leaves
 /// the rest of the rows' peaks where they were). Built and classified once per bake.
 pub const LATTICE_CLASS_PARENTS: usize = 320_000;
+
+/// The least power [`BakeParams::lattice_relative`] scales its target by: METRICS.md's
+/// low-frequency level of a good blue-noise set (P_low ≤ 0.02), since no table reaches the
+/// reference's own power where that is lower (GBN: ≈ 0.003 at 0.6 √n).
+pub const RELATIVE_FLOOR: f64 = 0.02;
+
+/// Points per set of the GBN reference of [`reference_spectrum`]: the N.
+const REFERENCE_POINTS: usize = 4096;
+
+/// Sets averaged in the GBN reference of [`reference_spectrum`] (about 2 % noise per annulus
+/// near the peak).
+const REFERENCE_SETS: usize = 8;
+
+/// The radial power spectrum (f/√n, power; white noise 1) a bake of `objective` aims at, on
+/// [0, [`LATTICE_K_HI_OVER_SQRT_N`]]: a spectrum target's own curve; for GBN the mean of
+/// [`REFERENCE_SETS`] sets of the GBN optimizer's own output at [`REFERENCE_POINTS`] points
+/// (seeds 1, 2, …; a second or so each), the reference a blue-noise table must reproduce;
+/// None for a measured pair correlation.
+pub fn reference_spectrum(objective: &Objective) -> Option<(Vec<f64>, Vec<f64>)> {
+    match objective {
+        Objective::Gbn { .. } => {
+            let sets = super::eval::gbn_reference(REFERENCE_POINTS, REFERENCE_SETS, 1);
+            let radial = super::eval::quality(0, &sets, LATTICE_K_HI_OVER_SQRT_N).radial;
+            Some((radial.f_over_sqrt_n, radial.power))
+        }
+        Objective::Pcf { target, .. } => {
+            let f: Vec<f64> = (0..=300).map(|i| f64::from(i) * LATTICE_K_HI_OVER_SQRT_N / 300.0).collect();
+            let power: Option<Vec<f64>> = f.iter().map(|&f| target.power(f)).collect();
+            power.map(|power| (f, power))
+        }
+        Objective::MatchPairs { .. } => None,
+    }
+}
 
 /// Most fractional rank ranges per column ([`BakeParams::between`]).
 pub const MAX_BETWEEN: u32 = 7;
@@ -475,6 +528,12 @@ pub fn bake_columns(
     let starts = initial_offsets(library, design);
     // The lattice guard's weights, only when it is on.
     let row_shares = (params.lattice_generations > 0).then(|| design.row_frequencies(library));
+    // The spectrum the guard's targets are relative to, only when they are.
+    let reference = if params.lattice_generations > 0 && params.lattice_relative {
+        reference_spectrum(objective)
+    } else {
+        None
+    };
     let forces = Forces::new(objective)?;
     // Columns with the same window size share one window (built when first needed).
     let mut window: Option<(usize, Window)> = None;
@@ -530,8 +589,11 @@ pub fn bake_columns(
             .filter(|c| c.key % lambda < column)
             .map(|c| Class { key: (c.key / lambda) * column + c.key % lambda, ..*c })
             .collect();
-        let guarded =
-            class_table.is_some().then_some(Guarded { shares: &slot_shares, classes: &column_classes });
+        let guarded = class_table.is_some().then_some(Guarded {
+            shares: &slot_shares,
+            classes: &column_classes,
+            reference: reference.as_ref().map(|(f, p)| (&f[..], &p[..])),
+        });
         optimize_column(
             window,
             column,
@@ -603,6 +665,19 @@ pub fn check_params(params: &BakeParams, objective: &Objective) -> Result<(), Ba
     }
     if !(params.lattice_target.is_finite() && (1e-4..=1e4).contains(&params.lattice_target)) {
         return bad("lattice_target", params.lattice_target, "in [1e-4, 1e4]");
+    }
+    if !(params.lattice_step.is_finite() && params.lattice_step > 0.0 && params.lattice_step <= 1.0) {
+        return bad("lattice_step", params.lattice_step, "in (0, 1]");
+    }
+    if params.lattice_generations > 0
+        && params.lattice_relative
+        && matches!(objective, Objective::MatchPairs { .. })
+    {
+        return bad(
+            "lattice_relative",
+            1.0,
+            "0 with a measured pair correlation (it has no reference spectrum)",
+        );
     }
     if !(params.between_weight.is_finite() && params.between_weight > 0.0 && params.between_weight <= 16.0) {
         return bad("between_weight", params.between_weight, "in (0, 16]");
@@ -724,6 +799,9 @@ struct Guarded<'a> {
     /// The guard's classes, keyed by slot (from a window of
     /// [`BakeParams::lattice_class_parents`] parents).
     classes: &'a [Class],
+    /// The spectrum (f/√n, power) the targets are relative to, when they are
+    /// ([`BakeParams::lattice_relative`]).
+    reference: Option<(&'a [f64], &'a [f64])>,
 }
 
 /// The lattice guards of `column` ([`super::lattice_guard`]): the column's own, and when
@@ -749,7 +827,15 @@ fn lattice_guards(
     }];
     let guard = |shares: &[f64]| {
         let weights = ClassWeights::Shares { shares, points: counted };
-        LatticeGuard::from_classes(&watched, guarded.classes, weights, params.lattice_target)
+        let mut guard = LatticeGuard::from_classes(&watched, guarded.classes, weights, params.lattice_target);
+        if let Some((f, power)) = guarded.reference {
+            let last = power.last().copied().unwrap_or(1.0);
+            guard.set_target(|g| {
+                params.lattice_target * interpolate(f, power, g.length() * spacing, last).max(RELATIVE_FLOOR)
+            });
+        }
+        guard.set_step_fraction(params.lattice_step);
+        guard
     };
     let own = guard(guarded.shares);
     let halfway = halfway.then(|| {

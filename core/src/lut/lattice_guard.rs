@@ -114,8 +114,11 @@ struct Watch {
     /// The band: integer coordinates (m1, m2) of its vectors, one of each ±m pair (m1 > 0, or
     /// m1 = 0 < m2), with their half-plane index for K = `kmax`.
     band: Vec<([i32; 2], usize)>,
-    /// The vectors found above the target at the last measurement (and pushed down by it).
-    active: Vec<[i32; 2]>,
+    /// Per vector of `band`: the power it is pushed down to.
+    targets: Vec<f64>,
+    /// The vectors (positions in `band`) found above their targets at the last measurement
+    /// (and pushed down by it).
+    active: Vec<usize>,
 }
 
 /// How a [`LatticeGuard`] weighs its classes.
@@ -157,8 +160,8 @@ pub struct LatticeGuard {
     total: f64,
     /// Σ weight².
     total_sq: f64,
-    /// The power (|S|²/n) every watched vector is pushed down to.
-    target: f64,
+    /// The fraction of the fitted step taken ([`LatticeGuard::set_step_fraction`]).
+    step_fraction: f64,
 }
 
 /// Points that are congruent modulo every lattice of a [`classify`] and move with one key (a
@@ -247,8 +250,9 @@ impl LatticeGuard {
             weight_sq: Vec::new(),
             total: 0.0,
             total_sq: 0.0,
-            target,
+            step_fraction: 1.0,
         };
+        guard.set_target(|_| target);
         if let ClassWeights::Shares { shares: slot_weights, points: counted } = weights {
             let mut in_slot: HashMap<usize, f64> = HashMap::new();
             for (&slot, &w) in guard.slot.iter().zip(&guard.weight) {
@@ -267,6 +271,28 @@ impl LatticeGuard {
         guard
     }
 
+    /// Sets the power each watched vector g (cycles per unit of the lattices) is pushed down
+    /// to: `target(g)`, which must be positive (the constructors' target is the same at every
+    /// vector). A bake makes it relative to the spectrum it aims at (see
+    /// [`super::BakeParams::lattice_relative`]): a Bragg peak shows against the rest of the
+    /// spectrum where it stands, so one of a given power stands out far more where the
+    /// spectrum is low.
+    pub fn set_target(&mut self, target: impl Fn(DVec2) -> f64) {
+        for watch in &mut self.watches {
+            watch.targets = watch.band.iter().map(|&(m, _)| target(vector(watch.reciprocal, m))).collect();
+        }
+    }
+
+    /// Takes `fraction` ∈ (0, 1] of the fitted step at each [`LatticeGuard::suppress`]
+    /// (default 1). A bake moves the slots by the sum of the guard's step and its descent's,
+    /// and each repairs what the other's step disturbs: a shorter guard step reaches about the
+    /// same peak powers with less damage to the local spectrum (column 16, `gbn`, 10⁶
+    /// points: 2D peak 0.0142 at 1, 0.0123 at ½; N = 4096 curve deviation 0.60 at 1, 0.48 at
+    /// ½).
+    pub fn set_step_fraction(&mut self, fraction: f64) {
+        self.step_fraction = fraction;
+    }
+
     /// Holds the slots for which `held` is true: they count in the sums at the offsets given
     /// and get no move, and the step is fitted to the moves of the others (a bake holds the
     /// slots its window does not show, whose local spectrum nothing else would keep).
@@ -279,10 +305,13 @@ impl LatticeGuard {
         self.weight.len()
     }
 
-    /// The vectors found above the target at the last [`LatticeGuard::suppress`] (cycles per
-    /// torus unit, one of each ±g pair).
+    /// The vectors found above their targets at the last [`LatticeGuard::suppress`] (cycles
+    /// per torus unit, one of each ±g pair).
     pub fn active(&self) -> Vec<DVec2> {
-        self.watches.iter().flat_map(|w| w.active.iter().map(|m| vector(w.reciprocal, *m))).collect()
+        self.watches
+            .iter()
+            .flat_map(|w| w.active.iter().map(|&j| vector(w.reciprocal, w.band[j].0)))
+            .collect()
     }
 
     /// Measures every vector of every watched band with the slots at `offsets` and adds to
@@ -364,21 +393,21 @@ impl LatticeGuard {
         let mut active = Vec::new();
         // Per vector above the target, the x and y parts of c_g·S̄_g, c = η·(4π/n)·g.
         let (mut bx, mut by) = (vec![zero; half], vec![zero; half]);
-        for &(m, i) in &watch.band {
+        for (j, (&(m, i), &target)) in watch.band.iter().zip(&watch.targets).enumerate() {
             let (sg, tg) = (s[i], t[i]);
             let s2 = sg.norm_sqr();
             let power = s2 / n;
             worst = worst.max(power);
-            if power <= self.target {
+            if power <= target {
                 continue;
             }
-            active.push(m);
+            active.push(j);
             let g = vector(watch.reciprocal, m);
             // Re(S̄²·T).
             let re_s2t = (sg.conj() * sg.conj() * tg).re;
             let norm = scale * scale * g.length_squared() * 0.5 * (s2 * self.total_sq - re_s2t);
             if norm > 0.0 && norm.is_finite() {
-                let c = g * (DAMPING * (power - self.target) / norm * scale);
+                let c = g * (DAMPING * (power - target) / norm * scale);
                 bx[i] = sg.conj() * c.x;
                 by[i] = sg.conj() * c.y;
             }
@@ -395,7 +424,7 @@ impl LatticeGuard {
                     step[slot] -= DVec2::new(x.im, y.im) * weight;
                 }
             }
-            let alpha = self.step_length(w, u, &s, &step, &active);
+            let alpha = self.step_length(w, u, &s, &step, &active) * self.step_fraction;
             for (m, d) in moves.iter_mut().zip(&step) {
                 *m += *d * alpha;
             }
@@ -413,7 +442,7 @@ impl LatticeGuard {
     /// δP_g = (4π/n)·Im(S̄_g·g·D(g)) and D(g) = Σ_c w_c·d_c·e^{−2πi g·x_c} (two more type-1
     /// transforms), then capped so that no class turns by more than [`MAX_TURN`] radians at
     /// the band's top frequency on average (the prediction is first order).
-    fn step_length(&self, w: usize, u: &[DVec2], s: &[C64], step: &[DVec2], active: &[[i32; 2]]) -> f64 {
+    fn step_length(&self, w: usize, u: &[DVec2], s: &[C64], step: &[DVec2], active: &[usize]) -> f64 {
         let watch = &self.watches[w];
         let dx: Vec<f64> = self.weight.iter().zip(&self.slot).map(|(w, &c)| w * step[c].x).collect();
         let dy: Vec<f64> = self.weight.iter().zip(&self.slot).map(|(w, &c)| w * step[c].y).collect();
@@ -422,11 +451,11 @@ impl LatticeGuard {
         let n = self.total;
         let scale = 2.0 * std::f64::consts::TAU / n;
         let (mut num, mut den) = (0.0, 0.0);
-        for &m in active {
-            let i = half_index(watch.kmax, m[0].into(), m[1].into());
+        for &j in active {
+            let (m, i) = watch.band[j];
             let g = vector(watch.reciprocal, m);
             let predicted = scale * (s[i].conj() * (ddx[i] * g.x + ddy[i] * g.y)).im;
-            let excess = s[i].norm_sqr() / n - self.target;
+            let excess = s[i].norm_sqr() / n - watch.targets[j];
             num -= excess * predicted;
             den += predicted * predicted;
         }
@@ -459,7 +488,7 @@ impl Watch {
         let kmax =
             ms.iter().map(|m| m[0].unsigned_abs().max(m[1].unsigned_abs()) as usize).max().unwrap_or(0);
         let band = ms.into_iter().map(|m| (m, half_index(kmax, m[0].into(), m[1].into()))).collect();
-        Watch { reciprocal, kmax, k_hi: lattice.k_hi, band, active: Vec::new() }
+        Watch { reciprocal, kmax, k_hi: lattice.k_hi, band, targets: Vec::new(), active: Vec::new() }
     }
 }
 
@@ -569,6 +598,60 @@ mod tests {
         assert_eq!(none, 0);
         assert_eq!(unmoved, points);
         assert!(power_at(&unmoved, first) > 50.0);
+    }
+
+    /// Per-vector targets: a vector whose target is above its power is left alone, the others
+    /// are pushed down to theirs. Control: under one flat target the first shell is active
+    /// too.
+    #[test]
+    fn each_vector_is_pushed_down_to_its_own_target() {
+        let (points, basis) = weak_lattice();
+        let mask = vec![true; points.len()];
+        let root_n = (points.len() as f64 / 0.64).sqrt();
+        let lattice = WatchedLattice { basis, k_lo: 0.5 * root_n, k_hi: 3.0 * root_n };
+        let first = 2.0 / (3f64.sqrt() * 0.005);
+        let run = |per_vector: bool| {
+            let mut guard =
+                LatticeGuard::new(&[lattice], &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
+            if per_vector {
+                guard.set_target(|g| if g.length() < 1.5 * first { 1e4 } else { TARGET_POWER });
+            }
+            let mut moves = vec![DVec2::ZERO; points.len()];
+            guard.suppress(&vec![DVec2::ZERO; points.len()], &mut moves);
+            guard.active()
+        };
+        // 18 vectors of each ±g pair in the band, 3 of them in the first shell.
+        let active = run(true);
+        assert_eq!(active.len(), 15, "{active:?}");
+        assert!(active.iter().all(|g| g.length() > 1.5 * first), "{active:?}");
+        let flat = run(false);
+        assert_eq!(flat.len(), 18);
+        assert!(flat.iter().any(|g| g.length() < 1.5 * first));
+    }
+
+    /// A step fraction scales every move by itself (the fitted length does not depend on it).
+    /// Control: the full step's moves differ.
+    #[test]
+    fn the_step_fraction_scales_the_moves() {
+        let (points, basis) = weak_lattice();
+        let mask = vec![true; points.len()];
+        let root_n = (points.len() as f64 / 0.64).sqrt();
+        let lattice = WatchedLattice { basis, k_lo: 0.5 * root_n, k_hi: 3.0 * root_n };
+        let moves = |fraction: f64| {
+            let mut guard =
+                LatticeGuard::new(&[lattice], &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
+            guard.set_step_fraction(fraction);
+            let mut moves = vec![DVec2::ZERO; points.len()];
+            guard.suppress(&vec![DVec2::ZERO; points.len()], &mut moves);
+            moves
+        };
+        let (full, quarter) = (moves(1.0), moves(0.25));
+        let largest = full.iter().map(|m| m.length()).fold(0.0, f64::max);
+        assert!(largest > 0.0);
+        for (f, q) in full.iter().zip(&quarter) {
+            assert!((*q - 0.25 * *f).length() <= 1e-12 * largest, "{f} {q}");
+        }
+        assert!(full.iter().zip(&quarter).any(|(f, q)| (*f - *q).length() > 0.1 * largest));
     }
 
     /// Held slots count in the sums and never move; the others bring the peaks down without

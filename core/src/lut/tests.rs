@@ -3,7 +3,7 @@
 use std::sync::OnceLock;
 use std::sync::atomic::AtomicBool;
 
-use super::bake::{bake_columns, initial_offsets};
+use super::bake::{bake_columns, initial_offsets, reference_spectrum};
 use super::eval::{quality, uniform_windows};
 use super::*;
 use crate::DVec2;
@@ -170,6 +170,7 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
         .unwrap()
     };
     let plain = run(&tiny_params());
+    let mut tables = Vec::new();
     // Each option: its parameters, the end of their metadata line, and the word that the
     // plain line lacks.
     for (params, line, word) in [
@@ -183,6 +184,11 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
             " lattice_generations=2 lattice_target=0.5 lattice_class_parents=3000",
             "lattice",
         ),
+        (
+            BakeParams { lattice_generations: 2, lattice_relative: true, lattice_step: 0.5, ..tiny_params() },
+            " lattice_generations=2 lattice_relative=1 lattice_step=0.5 lattice_class_parents=3000",
+            "lattice",
+        ),
         (BakeParams { between: 1, ..tiny_params() }, " between=1 between_weight=1", "between"),
     ] {
         let all = run(&params);
@@ -191,7 +197,38 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
         assert!(plain != all, "{word}: the option changes the table");
         assert!(params.describe().ends_with(line), "{}", params.describe());
         assert!(!tiny_params().describe().contains(word), "{}", tiny_params().describe());
+        tables.push(all);
     }
+    // The relative target and the shorter step change the guarded table.
+    assert!(tables[2] != tables[0] && tables[2] != tables[1]);
+}
+
+/// The reference of a relative lattice target: a spectrum target's own curve, and for GBN
+/// the optimizer's blue-noise curve (its peak near √n, almost no power below half of it).
+/// Control: a measured pair correlation has none.
+#[test]
+fn relative_lattice_targets_follow_the_reference_spectrum() {
+    let step = Objective::for_target(&crate::optimize::Target::step(0.4).unwrap());
+    let (f, p) = reference_spectrum(&step).unwrap();
+    assert!(f.iter().zip(&p).all(|(&f, &p)| p == if f < 0.4 { 0.0 } else { 1.0 }));
+    assert!(*f.last().unwrap() >= 3.0);
+    let (f, p) = reference_spectrum(&Objective::for_target(&crate::optimize::Target::Gbn)).unwrap();
+    let (at, peak) =
+        f.iter().zip(&p).fold((0.0, 0.0), |best, (&f, &p)| if p > best.1 { (f, p) } else { best });
+    assert!((0.95..=1.15).contains(&at) && peak > 3.0, "GBN reference peak {peak} at {at}");
+    let low: Vec<f64> = f.iter().zip(&p).filter(|(f, _)| **f < 0.5).map(|(_, p)| *p).collect();
+    assert!(low.iter().sum::<f64>() / (low.len() as f64) < 0.01, "{low:?}");
+    assert!(*f.last().unwrap() >= 2.9);
+    let pairs =
+        Objective::MatchPairs { s: vec![0.0, 1.0, 4.0], g: vec![0.0, 1.0, 1.0], cutoff: 4.0, step: 0.3 };
+    assert!(reference_spectrum(&pairs).is_none());
+    let relative = BakeParams { lattice_generations: 2, lattice_relative: true, ..tiny_params() };
+    assert!(matches!(
+        check_params(&relative, &pairs),
+        Err(BakeError::Parameter { name: "lattice_relative", .. })
+    ));
+    assert!(check_params(&BakeParams { lattice_relative: false, ..relative }, &pairs).is_ok());
+    assert!(check_params(&relative, &step).is_ok());
 }
 
 /// A re-bake of some columns over another table gives those columns as the whole bake does
@@ -313,6 +350,9 @@ fn bad_parameters_are_refused() {
         BakeParams { lattice_generations: 4, ..tiny_params() },
         BakeParams { lattice_generations: 2, lattice_target: 0.0, ..tiny_params() },
         BakeParams { lattice_generations: 2, lattice_target: f64::NAN, ..tiny_params() },
+        BakeParams { lattice_generations: 2, lattice_step: 0.0, ..tiny_params() },
+        BakeParams { lattice_generations: 2, lattice_step: 1.5, ..tiny_params() },
+        BakeParams { lattice_generations: 2, lattice_step: f64::NAN, ..tiny_params() },
         BakeParams { between: 8, ..tiny_params() },
         BakeParams { between: 1, between_weight: f64::NAN, ..tiny_params() },
         BakeParams { between: 1, between_weight: 0.0, ..tiny_params() },

@@ -258,10 +258,22 @@ fn bad_targets_and_outputs_are_refused_before_baking() {
         ("step:0.4", ["--gbn-sigma", "0.6"], "kernel width for a step target"),
         ("gbn", ["--lattice-target", "2"], "lattice target without the guard"),
         ("gbn", ["--lattice-class-parents", "1000"], "class window without the guard"),
+        ("gbn", ["--lattice-step", "0.5"], "guard step without the guard"),
     ] {
         let o = trihex(&[&["bake", "--target", target, "-o", out.to_str().unwrap()][..], &flags].concat());
         assert_refused(&o, what);
         assert!(stderr(&o).contains(&flags.join(" ")), "{what}: {}", stderr(&o));
+        assert!(!out.exists(), "{what}: an output file was created");
+    }
+    for (flags, needle, what) in [
+        (&["--lattice-relative"][..], "--lattice-relative", "relative target without the guard"),
+        (&["--lattice-guard", "1", "--lattice-step", "0"], "--lattice-step 0", "guard step 0"),
+        (&["--lattice-guard", "1", "--lattice-step", "1.5"], "--lattice-step 1.5", "guard step above 1"),
+        (&["--lattice-guard", "1", "--lattice-step", "NaN"], "--lattice-step NaN", "guard step NaN"),
+    ] {
+        let o = trihex(&[&["bake", "--target", "gbn", "-o", out.to_str().unwrap()][..], flags].concat());
+        assert_refused(&o, what);
+        assert!(stderr(&o).contains(needle), "{what}: {}", stderr(&o));
         assert!(!out.exists(), "{what}: an output file was created");
     }
     // A missing folder fails at once, not after the bake (a full bake takes minutes).
