@@ -106,6 +106,11 @@ pub struct Args {
     /// same peak powers.
     #[arg(long, value_name = "F")]
     lattice_step: Option<f64>,
+    /// With --lattice-guard: do not guard the rank range halfway to the column below (where
+    /// the sampler interpolates the two columns). The halfway guard moves only this column and
+    /// costs its own quality; without it the ranges between columns keep their peaks.
+    #[arg(long)]
+    no_lattice_halfway: bool,
     /// With --lattice-guard: parents of the window the guard takes its classes from (every
     /// row it shows counts in the guard's sums). Default 320 000, which shows the rows of
     /// 99.9 % of the default tiling's parents; fewer build faster and leave rare rows' peaks.
@@ -181,6 +186,12 @@ pub fn run(args: &Args) -> Result<()> {
             bail!("--lattice-step {step}: must be in (0, 1]");
         }
         params.lattice_step = step;
+    }
+    if args.no_lattice_halfway {
+        if args.lattice_guard == 0 {
+            bail!("--no-lattice-halfway: needs --lattice-guard 1, 2 or 3");
+        }
+        params.lattice_halfway = false;
     }
     if let Some(parents) = args.lattice_class_parents {
         if args.lattice_guard == 0 {

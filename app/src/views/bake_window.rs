@@ -56,6 +56,9 @@ pub struct BakeWindow {
     pub lattice_relative: bool,
     /// The fraction of the guard's fitted step taken per iteration (`--lattice-step`).
     pub lattice_step: f64,
+    /// Whether the guard also watches halfway to the column below (not
+    /// `--no-lattice-halfway`).
+    pub lattice_halfway: bool,
     /// Parents of the window the lattice guard takes its classes from
     /// (`--lattice-class-parents`).
     pub lattice_class_parents: usize,
@@ -89,6 +92,7 @@ impl BakeWindow {
             lattice_target: quick.lattice_target,
             lattice_relative: quick.lattice_relative,
             lattice_step: quick.lattice_step,
+            lattice_halfway: quick.lattice_halfway,
             lattice_class_parents: quick.lattice_class_parents,
             path: "baked.thl".to_string(),
             running: None,
@@ -127,6 +131,7 @@ impl BakeWindow {
             lattice_target: self.lattice_target,
             lattice_relative: self.lattice_relative,
             lattice_step: self.lattice_step,
+            lattice_halfway: self.lattice_halfway,
             lattice_class_parents: self.lattice_class_parents,
             ..BakeParams::quick(self.seed)
         };
@@ -270,6 +275,16 @@ impl BakeWindow {
                 .labelled_by(label.id)
                 .on_hover_text("the fraction of the guard's fitted step taken per iteration: shorter disturbs less");
                 ui.end_row();
+                ui.label("");
+                ui.add_enabled(
+                    self.lattice_guard > 0,
+                    egui::Checkbox::new(&mut self.lattice_halfway, "also halfway to the column below"),
+                )
+                .on_hover_text(
+                    "guard the rank range between two columns too: keeps its peaks down, costs the column's \
+                     own quality",
+                );
+                ui.end_row();
                 let label = ui.label("Guard classes from");
                 ui.add_enabled(
                     self.lattice_guard > 0,
@@ -390,7 +405,7 @@ mod tests {
 
     /// The kernel width and the lattice guard reach the bake: the file records them as
     /// `trihex bake --gbn-sigma 0.55 --lattice-guard 2 --lattice-target 8 --lattice-relative
-    /// --lattice-step 0.5 --lattice-class-parents 2000` would. Control: a
+    /// --lattice-step 0.5 --no-lattice-halfway --lattice-class-parents 2000` would. Control: a
     /// width for a target without a kernel, and a malformed one, are refused before baking.
     #[test]
     fn kernel_width_and_lattice_guard_reach_the_bake() {
@@ -406,6 +421,7 @@ mod tests {
             lattice_target: 8.0,
             lattice_relative: true,
             lattice_step: 0.5,
+            lattice_halfway: false,
             lattice_class_parents: 2_000,
             path: path.display().to_string(),
             ..BakeWindow::new()
@@ -418,7 +434,8 @@ mod tests {
         assert!(meta.optimizer.contains("sigma_factor=0.55"), "{}", meta.optimizer);
         assert!(
             meta.params.contains(
-                "lattice_generations=2 lattice_target=8 lattice_relative=1 lattice_step=0.5 lattice_class_parents=2000"
+                "lattice_generations=2 lattice_target=8 lattice_relative=1 lattice_step=0.5 lattice_halfway=0 \
+                 lattice_class_parents=2000"
             ),
             "{}",
             meta.params

@@ -157,6 +157,13 @@ pub struct BakeParams {
     /// The fraction of the lattice guard's fitted step taken at each iteration, in (0, 1]
     /// ([`LatticeGuard::set_step_fraction`]).
     pub lattice_step: f64,
+    /// Guard also the rank range halfway to the column below (where the sampler interpolates
+    /// the two columns' offsets), moving this column's entries only. Column 15 guarded and
+    /// column 16 re-baked over it (relative target 1.5, half steps): with it, 10⁶ points at
+    /// rank range 15.4 keep their anisotropy within +0.5 / +1.7 dB but N = 4096 at r = 16 leaves
+    /// the reference's ±0.3 (0.69); without it r = 16 stays within (0.30) and 15.4 shows the
+    /// interpolation's peaks (+2.1 / +19.5 dB).
+    pub lattice_halfway: bool,
     /// Parents of the window the lattice guard takes its classes from (see
     /// [`super::lattice_guard`]'s "Which classes"): the default, [`LATTICE_CLASS_PARENTS`],
     /// shows the rows that hold 99.9 % of the default tiling's parents. At most 4 000 000.
@@ -191,6 +198,7 @@ impl BakeParams {
             lattice_target: TARGET_POWER,
             lattice_relative: false,
             lattice_step: 1.0,
+            lattice_halfway: true,
             lattice_class_parents: LATTICE_CLASS_PARENTS,
             between: 0,
             between_weight: 1.0,
@@ -209,7 +217,8 @@ impl BakeParams {
     }
 
     /// One line for the file's metadata (`lattice_generations` and `between` only when not
-    /// 0; `lattice_target`, `lattice_relative`, `lattice_step` and `lattice_class_parents`
+    /// 0; `lattice_target`, `lattice_relative`, `lattice_step`, `lattice_halfway` and
+    /// `lattice_class_parents`
     /// only with the guard and when not the default, so files baked before they existed keep
     /// their bytes).
     pub fn describe(&self) -> String {
@@ -232,6 +241,9 @@ impl BakeParams {
             }
             if self.lattice_step != 1.0 {
                 line.push_str(&format!(" lattice_step={}", self.lattice_step));
+            }
+            if !self.lattice_halfway {
+                line.push_str(" lattice_halfway=0");
             }
             if self.lattice_class_parents != LATTICE_CLASS_PARENTS {
                 line.push_str(&format!(" lattice_class_parents={}", self.lattice_class_parents));
@@ -898,7 +910,10 @@ fn optimize_column(
     let mut guard = PeakGuard::new();
     let counted = mask.iter().filter(|m| **m).count() as f64;
     let mut lattice_guards = match guarded {
-        Some(guarded) => Some(lattice_guards(guarded, window, column, params, counted, lower.is_some())?),
+        Some(guarded) => {
+            let halfway = lower.is_some() && params.lattice_halfway;
+            Some(lattice_guards(guarded, window, column, params, counted, halfway)?)
+        }
         None => None,
     };
     if let Some((own, halfway)) = &mut lattice_guards {

@@ -189,6 +189,11 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
             " lattice_generations=2 lattice_relative=1 lattice_step=0.5 lattice_class_parents=3000",
             "lattice",
         ),
+        (
+            BakeParams { lattice_generations: 2, lattice_halfway: false, ..tiny_params() },
+            " lattice_generations=2 lattice_halfway=0 lattice_class_parents=3000",
+            "lattice",
+        ),
         (BakeParams { between: 1, ..tiny_params() }, " between=1 between_weight=1", "between"),
     ] {
         let all = run(&params);
@@ -199,8 +204,10 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
         assert!(!tiny_params().describe().contains(word), "{}", tiny_params().describe());
         tables.push(all);
     }
-    // The relative target and the shorter step change the guarded table.
+    // The relative target with the shorter step, and the guard without its halfway part,
+    // change the guarded table.
     assert!(tables[2] != tables[0] && tables[2] != tables[1]);
+    assert!(tables[3] != tables[0] && tables[3] != tables[2]);
 }
 
 /// The reference of a relative lattice target: a spectrum target's own curve, and for GBN

@@ -267,6 +267,7 @@ fn bad_targets_and_outputs_are_refused_before_baking() {
     }
     for (flags, needle, what) in [
         (&["--lattice-relative"][..], "--lattice-relative", "relative target without the guard"),
+        (&["--no-lattice-halfway"], "--no-lattice-halfway", "no halfway guard without the guard"),
         (&["--lattice-guard", "1", "--lattice-step", "0"], "--lattice-step 0", "guard step 0"),
         (&["--lattice-guard", "1", "--lattice-step", "1.5"], "--lattice-step 1.5", "guard step above 1"),
         (&["--lattice-guard", "1", "--lattice-step", "NaN"], "--lattice-step NaN", "guard step NaN"),
