@@ -158,11 +158,12 @@ pub struct BakeParams {
     /// ([`LatticeGuard::set_step_fraction`]).
     pub lattice_step: f64,
     /// Guard also the rank range halfway to the column below (where the sampler interpolates
-    /// the two columns' offsets), moving this column's entries only. Column 15 guarded and
-    /// column 16 re-baked over it (relative target 1.5, half steps): with it, 10⁶ points at
-    /// rank range 15.4 keep their anisotropy within +0.5 / +1.7 dB but N = 4096 at r = 16 leaves
-    /// the reference's ±0.3 (0.69); without it r = 16 stays within (0.30) and 15.4 shows the
-    /// interpolation's peaks (+2.1 / +19.5 dB).
+    /// the two columns' offsets), moving this column's entries only. Columns 15 and 16
+    /// re-baked guarded (half steps): with it (relative target 2), 10⁶ points at rank range
+    /// 15.4 keep their anisotropy within +0.5 / +1.7 dB but N = 4096 at r = 16 leaves the
+    /// reference's ±0.3 (0.69); without it (relative target 1.5) r = 16 stays within (0.30)
+    /// and 15.4 shows the interpolation's peaks (+2.1 / +19.5 dB); with it at half weight or a
+    /// target 3 times looser, r = 16 is at 0.60 and 15.4 at +9.1 or +5.6 dB.
     pub lattice_halfway: bool,
     /// Parents of the window the lattice guard takes its classes from (see
     /// [`super::lattice_guard`]'s "Which classes"): the default, [`LATTICE_CLASS_PARENTS`],
