@@ -219,9 +219,8 @@ impl BakeParams {
 
     /// One line for the file's metadata (`lattice_generations` and `between` only when not
     /// 0; `lattice_target`, `lattice_relative`, `lattice_step`, `lattice_halfway` and
-    /// `lattice_class_parents`
-    /// only with the guard and when not the default, so files baked before they existed keep
-    /// their bytes).
+    /// `lattice_class_parents` only with the guard and when not the default, so files baked
+    /// before they existed keep their bytes).
     pub fn describe(&self) -> String {
         let mut line = format!(
             "parents={} min_points={} iterations={} margin={} min_count={} peak_check_every={}",
