@@ -380,7 +380,7 @@ mod tests {
     }
 
     fn harness(window: BakeWindow) -> Harness<'static, State> {
-        Harness::builder().with_size([520.0, 420.0]).build_ui_state(
+        Harness::builder().with_size([520.0, 520.0]).build_ui_state(
             |ui, s: &mut State| s.window.ui(ui, lib(), &mut s.table, false),
             State { window, table: "blue".into() },
         )
