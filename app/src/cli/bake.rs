@@ -166,37 +166,34 @@ pub fn run(args: &Args) -> Result<()> {
         params.iterations = iterations;
     }
     params.lattice_generations = args.lattice_guard;
-    if let Some(target) = args.lattice_target {
+    // The guard's own flags, refused without it.
+    let guarded = |flag: &str| -> Result<()> {
         if args.lattice_guard == 0 {
-            bail!("--lattice-target {target}: needs --lattice-guard 1, 2 or 3");
+            bail!("{flag}: needs --lattice-guard 1, 2 or 3");
         }
+        Ok(())
+    };
+    if let Some(target) = args.lattice_target {
+        guarded(&format!("--lattice-target {target}"))?;
         params.lattice_target = target;
     }
     if args.lattice_relative {
-        if args.lattice_guard == 0 {
-            bail!("--lattice-relative: needs --lattice-guard 1, 2 or 3");
-        }
+        guarded("--lattice-relative")?;
         params.lattice_relative = true;
     }
     if let Some(step) = args.lattice_step {
-        if args.lattice_guard == 0 {
-            bail!("--lattice-step {step}: needs --lattice-guard 1, 2 or 3");
-        }
+        guarded(&format!("--lattice-step {step}"))?;
         if !(step.is_finite() && step > 0.0 && step <= 1.0) {
             bail!("--lattice-step {step}: must be in (0, 1]");
         }
         params.lattice_step = step;
     }
     if args.no_lattice_halfway {
-        if args.lattice_guard == 0 {
-            bail!("--no-lattice-halfway: needs --lattice-guard 1, 2 or 3");
-        }
+        guarded("--no-lattice-halfway")?;
         params.lattice_halfway = false;
     }
     if let Some(parents) = args.lattice_class_parents {
-        if args.lattice_guard == 0 {
-            bail!("--lattice-class-parents {parents}: needs --lattice-guard 1, 2 or 3");
-        }
+        guarded(&format!("--lattice-class-parents {parents}"))?;
         params.lattice_class_parents = parents;
     }
     params.between = args.between;

@@ -556,14 +556,32 @@ mod tests {
         (found, offsets)
     }
 
+    /// The band 0.5–3 √n of `basis` for `points` in [0.1, 0.9]² (area 0.64).
+    fn band_of(points: &[DVec2], basis: [DVec2; 2]) -> WatchedLattice {
+        let root_n = (points.len() as f64 / 0.64).sqrt();
+        WatchedLattice { basis, k_lo: 0.5 * root_n, k_hi: 3.0 * root_n }
+    }
+
+    /// A guard of `lattices` over all of `points`, each its own slot, at [`TARGET_POWER`].
+    fn guard_of(lattices: &[WatchedLattice], points: &[DVec2]) -> LatticeGuard {
+        let mask = vec![true; points.len()];
+        LatticeGuard::new(lattices, points, &mask, |i| i, ClassWeights::Points, TARGET_POWER)
+    }
+
+    /// The moves of `guard`'s first step on `slots` slots at zero offsets.
+    fn first_moves(guard: &mut LatticeGuard, slots: usize) -> Vec<DVec2> {
+        let mut moves = vec![DVec2::ZERO; slots];
+        guard.suppress(&vec![DVec2::ZERO; slots], &mut moves);
+        moves
+    }
+
     /// A watched lattice's peaks are found and brought down although detection misses them;
     /// control: without watching, they stay.
     #[test]
     fn watched_lattice_peaks_too_weak_to_detect_are_suppressed() {
         let (points, basis) = weak_lattice();
         let mask = vec![true; points.len()];
-        let root_n = (points.len() as f64 / 0.64).sqrt();
-        let lattice = WatchedLattice { basis, k_lo: 0.5 * root_n, k_hi: 3.0 * root_n };
+        let lattice = band_of(&points, basis);
         // The first shell of the reciprocal lattice: |g| = 2/(√3·d) ≈ 231 ≈ 0.92·√n.
         let first = DVec2::new(0.0, 2.0 / (3f64.sqrt() * 0.005));
         assert!(power_at(&points, first) > 50.0, "{}", power_at(&points, first));
@@ -572,8 +590,7 @@ mod tests {
         assert!(detection.peaks().is_empty(), "detection finds {:?}", detection.peaks());
         let run = |watch: bool| {
             let watched: &[WatchedLattice] = if watch { &[lattice] } else { &[] };
-            let mut guard =
-                LatticeGuard::new(watched, &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
+            let mut guard = guard_of(watched, &points);
             let (found, offsets) = iterate(&mut guard, points.len(), 30);
             (found, points.iter().zip(&offsets).map(|(p, o)| *p + *o).collect::<Vec<_>>())
         };
@@ -606,18 +623,14 @@ mod tests {
     #[test]
     fn each_vector_is_pushed_down_to_its_own_target() {
         let (points, basis) = weak_lattice();
-        let mask = vec![true; points.len()];
-        let root_n = (points.len() as f64 / 0.64).sqrt();
-        let lattice = WatchedLattice { basis, k_lo: 0.5 * root_n, k_hi: 3.0 * root_n };
+        let lattice = band_of(&points, basis);
         let first = 2.0 / (3f64.sqrt() * 0.005);
         let run = |per_vector: bool| {
-            let mut guard =
-                LatticeGuard::new(&[lattice], &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
+            let mut guard = guard_of(&[lattice], &points);
             if per_vector {
                 guard.set_target(|g| if g.length() < 1.5 * first { 1e4 } else { TARGET_POWER });
             }
-            let mut moves = vec![DVec2::ZERO; points.len()];
-            guard.suppress(&vec![DVec2::ZERO; points.len()], &mut moves);
+            first_moves(&mut guard, points.len());
             guard.active()
         };
         // 18 vectors of each ±g pair in the band, 3 of them in the first shell.
@@ -634,16 +647,11 @@ mod tests {
     #[test]
     fn the_step_fraction_scales_the_moves() {
         let (points, basis) = weak_lattice();
-        let mask = vec![true; points.len()];
-        let root_n = (points.len() as f64 / 0.64).sqrt();
-        let lattice = WatchedLattice { basis, k_lo: 0.5 * root_n, k_hi: 3.0 * root_n };
+        let lattice = band_of(&points, basis);
         let moves = |fraction: f64| {
-            let mut guard =
-                LatticeGuard::new(&[lattice], &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
+            let mut guard = guard_of(&[lattice], &points);
             guard.set_step_fraction(fraction);
-            let mut moves = vec![DVec2::ZERO; points.len()];
-            guard.suppress(&vec![DVec2::ZERO; points.len()], &mut moves);
-            moves
+            first_moves(&mut guard, points.len())
         };
         let (full, quarter) = (moves(1.0), moves(0.25));
         let largest = full.iter().map(|m| m.length()).fold(0.0, f64::max);
@@ -659,14 +667,11 @@ mod tests {
     #[test]
     fn held_slots_stay_and_the_others_cancel_their_share() {
         let (points, basis) = weak_lattice();
-        let mask = vec![true; points.len()];
-        let root_n = (points.len() as f64 / 0.64).sqrt();
-        let lattice = WatchedLattice { basis, k_lo: 0.5 * root_n, k_hi: 3.0 * root_n };
+        let lattice = band_of(&points, basis);
         let first = DVec2::new(0.0, 2.0 / (3f64.sqrt() * 0.005));
         let held = |s: usize| s.is_multiple_of(3);
         let run = |hold: bool| {
-            let mut guard =
-                LatticeGuard::new(&[lattice], &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
+            let mut guard = guard_of(&[lattice], &points);
             if hold {
                 guard.hold(held);
             }
@@ -694,8 +699,7 @@ mod tests {
         let mut guard =
             LatticeGuard::new(&[lattice], &points, &mask, slot_of, ClassWeights::Points, TARGET_POWER);
         assert_eq!(guard.class_count(), base.len());
-        let mut moves = vec![DVec2::ZERO; base.len()];
-        guard.suppress(&vec![DVec2::ZERO; base.len()], &mut moves);
+        let moves = first_moves(&mut guard, base.len());
         let active = guard.active();
         assert!(active.len() >= 6, "{active:?}");
         // Reference: per vector, the per-slot gradient summed point by point.
@@ -728,10 +732,7 @@ mod tests {
         let error = moves.iter().zip(&reference).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
         assert!(scale > 0.0 && error < 1e-6 * scale, "step error {error} of {scale}");
         // Control: the same points as free points (one class each) give a different step.
-        let mut free =
-            LatticeGuard::new(&[lattice], &points, &mask, |i| i, ClassWeights::Points, TARGET_POWER);
-        let mut free_moves = vec![DVec2::ZERO; points.len()];
-        free.suppress(&vec![DVec2::ZERO; points.len()], &mut free_moves);
+        let free_moves = first_moves(&mut guard_of(&[lattice], &points), points.len());
         let summed: Vec<DVec2> = free_moves.chunks(3).map(|c| c.iter().sum()).collect();
         let error = summed.iter().zip(&reference).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
         assert!(error > 0.1 * scale, "free points' step {error} of {scale}");
