@@ -84,7 +84,7 @@ pub struct TrihexApp {
     spectrum: SpectrumPanel,
     inspector: TileInspector,
     /// The bake window's state and its running bake (its own thread).
-    bake: BakeWindow,
+    pub(super) bake: BakeWindow,
     /// Whether the bake window is shown.
     bake_open: bool,
     overlay: TileOverlay,
@@ -658,11 +658,13 @@ impl TrihexApp {
             match tiling_library() {
                 Ok(library) => {
                     let (bake, table, dialogs) = (&mut self.bake, &mut self.settings.table, self.dialogs);
-                    // Over the canvas, not over the side panel's controls.
+                    // Over the canvas, not over the side panel's controls; its rows scroll when
+                    // the app's window is shorter than they are (720 × 480 at the smallest).
                     egui::Window::new("Bake an offset table")
                         .default_pos([340.0, 60.0])
                         .open(&mut open)
                         .resizable(false)
+                        .vscroll(true)
                         .show(&ctx, |ui| bake.ui(ui, library, table, dialogs));
                 }
                 Err(e) => self.message = Some(Message { text: crate::cli::one_line(&e), error: true }),

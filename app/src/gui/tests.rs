@@ -11,6 +11,7 @@ use egui_kittest::kittest::{NodeT, Queryable};
 
 use super::app::TrihexApp;
 use super::settings::{AmountSetting, ImageSource, Settings};
+use crate::views::testing::wait_for_label;
 
 /// Longest wait for the worker (debug builds sample slowly).
 const TIMEOUT: Duration = Duration::from_secs(180);
@@ -24,6 +25,11 @@ const TIMEOUT: Duration = Duration::from_secs(180);
 /// support would build eframe with the platform accessibility adapter (AT-SPI over D-Bus, some
 /// sixty crates) for these tests alone. The worker's wake-ups reach the harness's context.
 fn harness(settings: Settings) -> Harness<'static, TrihexApp> {
+    harness_of_size(settings, [1296.0, 1116.0])
+}
+
+/// [`harness`] with a window of `size` points.
+fn harness_of_size(settings: Settings, size: [f32; 2]) -> Harness<'static, TrihexApp> {
     let harness_ctx: Arc<OnceLock<egui::Context>> = Arc::default();
     let wake = harness_ctx.clone();
     let app = TrihexApp::with_wake(settings, false, move || {
@@ -32,7 +38,7 @@ fn harness(settings: Settings) -> Harness<'static, TrihexApp> {
         }
     });
     Harness::builder()
-        .with_size([1296.0, 1116.0])
+        .with_size(size)
         .with_accessibility_check(false)
         .with_context_setup(move |ctx| {
             harness_ctx.get_or_init(|| ctx.clone());
@@ -168,6 +174,39 @@ fn the_bake_window_opens_from_the_menu_bar() {
     h.get_by_label("Bake table").click();
     h.run_steps(3);
     assert!(h.query_by_label("Table file").is_some() && h.query_by_label("Bake").is_some());
+}
+
+#[test]
+fn the_bake_window_scrolls_to_use_this_table_in_the_smallest_window() {
+    // The app's smallest window (gui::run's minimum inner size) is shorter than the bake
+    // window once a bake has finished: its rows scroll, so "Use this table" can be brought on
+    // screen and clicked. Control: before scrolling it is not wholly on screen (without the
+    // scrolling, the window pushed to the screen's edges cuts it at 480).
+    let height = 480.0;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("small.thl");
+    let mut h = harness_of_size(quick(), [720.0, height]);
+    ready(&mut h);
+    let bake = &mut h.state_mut().bake;
+    (bake.parents, bake.iterations, bake.path) = (300, 2, path.display().to_string());
+    h.get_by_label("Bake table").click();
+    h.run_steps(3);
+    h.get_by_label("Bake").scroll_to_me();
+    h.run_steps(3);
+    h.get_by_label("Bake").click();
+    wait_for_label(&mut h, "baked").expect("the bake finishes");
+    let below = h.get_by_label("Use this table").rect();
+    assert!(
+        below.bottom() > height,
+        "the control: at first the button is not wholly in the window ({below:?})"
+    );
+    h.get_by_label("Use this table").scroll_to_me();
+    h.run_steps(3);
+    let rect = h.get_by_label("Use this table").rect();
+    assert!(rect.top() >= 0.0 && rect.bottom() <= height, "scrolled into the window: {rect:?}");
+    h.get_by_label("Use this table").click();
+    h.run_steps(2);
+    assert_eq!(h.state().settings.table, path.display().to_string());
 }
 
 #[test]
