@@ -126,6 +126,12 @@ pub struct Args {
     /// of the integer ranges' quality, larger favours the ranges between them.
     #[arg(long, value_name = "W", default_value_t = 1.0)]
     between_weight: f64,
+    /// Start each column c > 1 from column c − 1 as this bake leaves it (ranks below c − 1 at
+    /// its offsets, the last rank at its reference place) instead of from the column's own
+    /// entries: neighbouring columns end closer together, which the sampler's interpolation
+    /// between them needs. Columns then depend on the ones below (see README).
+    #[arg(long)]
+    warm_start: bool,
     /// `--target gbn` only: the Gaussian kernel width σ in mean point spacings (σ·√N), each
     /// in [0.1, 2]: `S` for every column, or knots `C:S,C:S,…` (increasing columns,
     /// interpolated linearly, held beyond the ends), e.g. `1:0.5,9:0.55,36:0.65`. Default 0.7,
@@ -198,6 +204,7 @@ pub fn run(args: &Args) -> Result<()> {
     }
     params.between = args.between;
     params.between_weight = args.between_weight;
+    params.warm_start = args.warm_start;
     let lib = args.tiling.library()?;
     let base = match (&args.from, &args.columns) {
         (Some(path), Some(list)) => {

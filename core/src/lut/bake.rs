@@ -181,6 +181,13 @@ pub struct BakeParams {
     /// The fractional ranges' total weight against the integer range's 1 (when `between` is
     /// positive): 1 weighs the two alike, smaller keeps more of the integer range's quality.
     pub between_weight: f64,
+    /// Start each column c > 1 from the column below as this bake leaves it: ranks < c − 1 at
+    /// column c − 1's offsets, rank c − 1 at its reference place, instead of at the column's own
+    /// current entries (a fresh table's references, or the `--from` table's column c). The
+    /// descent then ends near column c − 1, where the sampler's interpolation between the two
+    /// columns keeps more of each one's cancellation. Columns then depend on the ones below,
+    /// as with the lattice guard.
+    pub warm_start: bool,
     /// Root seed of the window's tiling.
     pub seed: u64,
 }
@@ -203,6 +210,7 @@ impl BakeParams {
             lattice_class_parents: LATTICE_CLASS_PARENTS,
             between: 0,
             between_weight: 1.0,
+            warm_start: false,
             seed,
         }
     }
@@ -218,7 +226,7 @@ impl BakeParams {
     }
 
     /// One line for the file's metadata (`lattice_generations` and `between` only when not
-    /// 0; `lattice_target`, `lattice_relative`, `lattice_step`, `lattice_halfway` and
+    /// 0, `warm_start` only when on; `lattice_target`, `lattice_relative`, `lattice_step`, `lattice_halfway` and
     /// `lattice_class_parents` only with the guard and when not the default, so files baked
     /// before they existed keep their bytes).
     pub fn describe(&self) -> String {
@@ -251,6 +259,9 @@ impl BakeParams {
         }
         if self.between > 0 {
             line.push_str(&format!(" between={} between_weight={}", self.between, self.between_weight));
+        }
+        if self.warm_start {
+            line.push_str(" warm_start=1");
         }
         line
     }
@@ -565,14 +576,26 @@ pub fn bake_columns(
         }
         let (_, window) = window.as_ref().expect("built above");
         let slot = |s: usize| (s / column) * per_row + entry(column, s % column);
-        let mut column_offsets: Vec<DVec2> = (0..rows * column).map(|s| table[slot(s)]).collect();
         let column_starts: Vec<DVec2> = (0..rows * column).map(|s| starts[slot(s)]).collect();
         let reach = MAX_MOVE_STEPS * quantum(library, column);
+        let below = column - 1;
+        let mut column_offsets: Vec<DVec2> = if params.warm_start && below > 0 {
+            // The column below as this bake leaves it (re-baked first when in `columns`), within
+            // this column's stored range (its steps are finer: an entry near the edge of the
+            // range below can lie outside this one's).
+            let warm = |s: usize| {
+                let start = column_starts[s];
+                let lower = table[(s / column) * per_row + entry(below, s % column)];
+                start + (lower - start).clamp(DVec2::splat(-reach), DVec2::splat(reach))
+            };
+            (0..rows * column).map(|s| if s % column < below { warm(s) } else { column_starts[s] }).collect()
+        } else {
+            (0..rows * column).map(|s| table[slot(s)]).collect()
+        };
         let space = (&column_starts[..], reach);
         let per_iteration = work_per_iteration(column, params);
         // The column below as it stands now (re-baked first when in `columns`: ascending
         // order), when the lattice guard or the fractional ranges read it.
-        let below = column - 1;
         let needs_lower = below > 0 && (row_shares.is_some() || params.between > 0);
         let lower: Vec<DVec2> = if needs_lower {
             (0..rows * below).map(|s| table[(s / below) * per_row + entry(below, s % below)]).collect()

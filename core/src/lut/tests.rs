@@ -210,6 +210,83 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
     assert!(tables[3] != tables[0] && tables[3] != tables[2]);
 }
 
+/// A warm-started column starts from the column below as the bake leaves it, not from its own
+/// entries: re-baking columns 2 and 3 over a table whose column 3 is scrambled gives the same
+/// entries (control: without the warm start the scrambled start shows), the same for one thread
+/// and all, and column 3 ends closer to column 2 than when it starts from its references.
+#[test]
+fn warm_started_columns_start_from_the_column_below() {
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    let start = initial_offsets(lib(), KeyDesign::Shape);
+    let per_row = super::table::entries_per_row(37);
+    let mut scrambled = start.clone();
+    for (row, chunk) in scrambled.chunks_mut(per_row).enumerate() {
+        for i in 0..3 {
+            chunk[super::table::entry(3, i)] = DVec2::new(0.1 * (row % 5) as f64, -0.07 * i as f64);
+        }
+    }
+    let run = |params: &BakeParams, table: &[DVec2]| {
+        bake_columns(
+            lib(),
+            KeyDesign::Shape,
+            &objective,
+            params,
+            &[2, 3],
+            table.to_vec(),
+            &AtomicBool::new(false),
+            |_| {},
+        )
+        .unwrap()
+    };
+    let warm = BakeParams { warm_start: true, ..tiny_params() };
+    let from_start = run(&warm, &start);
+    assert!(run(&warm, &scrambled) == from_start, "the warm start does not read column 3's own entries");
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&warm, &start));
+    assert!(one == from_start, "one thread and all threads bake the same entries");
+    let cold = run(&tiny_params(), &start);
+    assert!(run(&tiny_params(), &scrambled) != cold, "control: a cold start reads them");
+    assert!(warm.describe().ends_with(" warm_start=1") && !tiny_params().describe().contains("warm"));
+    // Mean distance of column 3's ranks 0 and 1 from column 2's, lattice units.
+    let apart = |t: &[DVec2]| {
+        let rows = t.len() / per_row;
+        let sum: f64 = (0..rows)
+            .flat_map(|row| (0..2).map(move |i| (row, i)))
+            .map(|(row, i)| {
+                (t[row * per_row + super::table::entry(3, i)] - t[row * per_row + super::table::entry(2, i)])
+                    .length()
+            })
+            .sum();
+        sum / (2 * rows) as f64
+    };
+    let (near, far) = (apart(&from_start), apart(&cold));
+    assert!(near < 0.7 * far, "warm {near} against cold {far}");
+
+    // Column 2 at the edge of its stored range, beyond column 3's (finer steps): the warm
+    // start keeps column 3 within its own, also in the rows its window does not show
+    // (position key). Control: column 2's entries as column 3's are refused.
+    let design = KeyDesign::Position;
+    let mut edge = initial_offsets(lib(), design);
+    let reach = super::bake::MAX_MOVE_STEPS * super::table::quantum(lib(), 2);
+    for chunk in edge.chunks_mut(per_row) {
+        for i in 0..2 {
+            chunk[super::table::entry(2, i)] = DVec2::new(reach, -reach);
+        }
+    }
+    let warmed =
+        bake_columns(lib(), design, &objective, &warm, &[3], edge.clone(), &AtomicBool::new(false), |_| {})
+            .unwrap();
+    assert!(OffsetLut::from_offsets(lib(), design, &warmed, tiny_meta()).is_ok());
+    for chunk in edge.chunks_mut(per_row) {
+        for i in 0..2 {
+            chunk[super::table::entry(3, i)] = chunk[super::table::entry(2, i)];
+        }
+    }
+    assert!(matches!(
+        OffsetLut::from_offsets(lib(), design, &edge, tiny_meta()),
+        Err(TableError::OutOfRange { .. })
+    ));
+}
+
 /// The reference of a relative lattice target: a spectrum target's own curve, and for GBN
 /// the optimizer's blue-noise curve (its peak near √n, almost no power below half of it).
 /// Control: a measured pair correlation has none.
