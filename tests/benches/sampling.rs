@@ -106,7 +106,14 @@ impl Tile {
 
     /// Samples `density` to [`N`] points with `threshold`; returns the count.
     fn run<D: Density + ?Sized>(&mut self, density: &D, threshold: Threshold) -> usize {
-        let request = Request { amount: Amount::Count(N), region: None, threshold, seed: 1, max_level: None };
+        let request = Request {
+            amount: Amount::Count(N),
+            region: None,
+            threshold,
+            seed: 1,
+            max_level: None,
+            transition: Default::default(),
+        };
         self.sampler
             .sample_into(black_box(density), &self.offsets, &request, &mut self.buffers)
             .expect("sampling");
@@ -120,7 +127,14 @@ impl Tile {
         offsets: &O,
         threshold: Threshold,
     ) -> usize {
-        let request = Request { amount: Amount::Count(N), region: None, threshold, seed: 1, max_level: None };
+        let request = Request {
+            amount: Amount::Count(N),
+            region: None,
+            threshold,
+            seed: 1,
+            max_level: None,
+            transition: Default::default(),
+        };
         self.sampler.sample_into(black_box(density), offsets, &request, &mut self.buffers).expect("sampling");
         self.buffers.samples.len()
     }

@@ -11,9 +11,32 @@
 use std::path::Path;
 
 use anyhow::{Result, bail};
+use clap::ValueEnum;
 use trihex::lut::{OffsetLut, read_lut, shipped};
-use trihex::sampling::{CentroidOffsets, OffsetTable};
+use trihex::sampling::{CentroidOffsets, OffsetTable, Transition};
 use trihex::tiling::RuleLibrary;
+
+/// `--transition`: how a parent's samples move between two columns of the table as the
+/// density rises (`trihex::sampling::Transition`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum TransitionArg {
+    /// Every parent at the same mix of its two columns (the authors' rule, the default).
+    #[default]
+    Blend,
+    /// Each parent passes from one column to the next near its own dither: fewer lattice
+    /// peaks between columns with a lattice-guarded table, more low-frequency power.
+    PerParent,
+}
+
+impl TransitionArg {
+    /// The library's rule.
+    pub fn transition(self) -> Transition {
+        match self {
+            TransitionArg::Blend => Transition::Blend,
+            TransitionArg::PerParent => Transition::PerParent,
+        }
+    }
+}
 
 /// The `--lut` value that selects no table.
 pub const NONE: &str = "none";

@@ -68,6 +68,11 @@ pub struct Args {
     /// The adaptive emission rule.
     #[arg(long, value_enum, default_value_t = ThresholdArg::ParentMean)]
     threshold: ThresholdArg,
+    /// How a parent's samples move between two columns of the offset table as the density
+    /// rises: `blend` (every parent at the same mix) or `per-parent` (each parent passes on
+    /// its own; see README).
+    #[arg(long, value_enum, default_value_t = lut_args::TransitionArg::Blend)]
+    transition: lut_args::TransitionArg,
     #[command(flatten)]
     tiling: TilingArgs,
     /// Lay a uniform count out by rank instead (no density, no window): the whole square,
@@ -133,6 +138,7 @@ pub fn run(args: &Args) -> Result<()> {
         amount: Amount::Count(args.count),
         region: window,
         threshold: args.threshold.threshold(),
+        transition: args.transition.transition(),
         seed: args.seed,
         max_level: args.max_level,
     };

@@ -71,6 +71,11 @@ pub struct Args {
     /// The default is `blue` on the default tiling, `none` on any other.
     #[arg(long, value_name = "blue|step|none|FILE.thl")]
     lut: Option<String>,
+    /// How a parent's dots move between two columns of the offset table as the density
+    /// rises: `blend` (every parent at the same mix) or `per-parent` (each parent passes on
+    /// its own; see README).
+    #[arg(long, value_enum, default_value_t = lut_args::TransitionArg::Blend)]
+    transition: lut_args::TransitionArg,
     /// Page size: A0–A6, Letter, Legal (turned to the image's orientation, see
     /// --orientation) or WIDTHxHEIGHT with a unit, mm, cm or in (e.g. 300x200mm, 11x8.5in; as
     /// given). The SVG is in mm whatever the unit.
@@ -220,6 +225,7 @@ pub fn run(args: &Args) -> Result<()> {
         amount: Amount::Count(args.count),
         region: None,
         threshold: Threshold::default(),
+        transition: args.transition.transition(),
         seed: args.seed,
         max_level: args.max_level,
     };
@@ -346,6 +352,7 @@ fn metadata(
         ),
         ("table", lut_args::describe(lut)),
         ("threshold", format!("{:?}", request.threshold)),
+        ("transition", format!("{:?}", request.transition)),
         ("dot radius", size_text.to_string()),
         (
             "page",

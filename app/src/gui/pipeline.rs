@@ -213,6 +213,7 @@ impl Pipeline {
             amount,
             region,
             threshold: Threshold::default(),
+            transition: Default::default(),
             seed: spec.seed,
             max_level: spec.max_level,
         };

@@ -71,6 +71,7 @@
 use rayon::prelude::*;
 
 use super::offsets::{OffsetTable, ParentKey, complex_mul, interpolated_offset};
+use super::transition::Transition;
 use crate::DVec2;
 use crate::density::Density;
 use crate::density::Rect as DensityRect;
@@ -128,6 +129,8 @@ pub struct Request {
     pub region: Option<Rect>,
     /// The emission rule.
     pub threshold: Threshold,
+    /// How a parent's children move between two columns of the offset table.
+    pub transition: Transition,
     /// The seed choosing the root's shape ([`Root::from_seed`]).
     pub seed: u64,
     /// The deepest level a sample may have (≥ 1; None: the tiling's deepest,
@@ -144,6 +147,7 @@ impl Request {
             amount: Amount::Count(count),
             region: None,
             threshold: Threshold::default(),
+            transition: Transition::default(),
             seed: 1,
             max_level: None,
         }
@@ -363,6 +367,7 @@ struct Ctx<'r, D: ?Sized, O: ?Sized> {
     offsets: &'r O,
     region: Rect,
     threshold: Threshold,
+    transition: Transition,
     /// Normalized scale per density unit: ρ = f·norm[0]·norm[1]·s·area (norm: powers of two
     /// that bring the density's maximum to [1, 2), so subnormal densities stay exact).
     norm: [f64; 2],
@@ -548,6 +553,7 @@ impl<'a> Sampler<'a> {
             offsets,
             region,
             threshold: request.threshold,
+            transition: request.transition,
             norm,
             scale,
             max_offset,
@@ -852,7 +858,7 @@ impl<'a> Sampler<'a> {
         // The offsets of the children of a tile whose rank range is ρ: the first ⌈ρ⌉ (those
         // the threshold emits unless lower ranks have zero density) in one table call.
         let batch = |rho: f64, offsets: &mut [DVec2]| {
-            let column = rho.clamp(1.0, lambda);
+            let column = ctx.transition.column(rho.clamp(1.0, lambda), u);
             let n = (column.ceil() as usize).min(self.lambda);
             ctx.offsets.offsets_at(key, column, &mut offsets[..n]);
             (column, n)
@@ -914,7 +920,7 @@ impl<'a> Sampler<'a> {
                     // 0 … n − 1 (j + u below both the bound and ρ), all at one column: one
                     // batch, as the other thresholds read.
                     let rho = f * per_unit;
-                    let (limit, column) = (reach.min(rho), rho.clamp(1.0, lambda));
+                    let (limit, column) = (reach.min(rho), ctx.transition.column(rho.clamp(1.0, lambda), u));
                     while n < self.lambda && (n as f64) + u < limit {
                         picks[n] = (n as u32, column);
                         values[n] = f;
@@ -929,7 +935,7 @@ impl<'a> Sampler<'a> {
                         let f = child_f(j);
                         let rho = f * per_unit;
                         if (j as f64) + u < rho {
-                            picks[n] = (j as u32, rho.clamp(1.0, lambda));
+                            picks[n] = (j as u32, ctx.transition.column(rho.clamp(1.0, lambda), u));
                             values[n] = f;
                             n += 1;
                         }

@@ -249,24 +249,37 @@ fn sampling_is_continuous_across_level_and_rank_transitions() {
     let area = |k: i32| m * 3f64.sqrt() / 2.0 / lambda.powi(k) / (ROOT_SIDE * ROOT_SIDE);
     // A tile of level 3 descends when s·a_3 ≥ λ; ρ = s·a_3 crosses an integer r at s = r/a_3.
     let region = Some(Rect::new(DVec2::splat(0.3), DVec2::splat(0.7)).unwrap());
-    let run = |scale: f64, offsets: &dyn OffsetTable| {
-        s.sample(&one, offsets, &Request { amount: Amount::Scale(scale), region, ..Request::count(1) })
-            .unwrap()
+    let run = |scale: f64, offsets: &dyn OffsetTable, transition: Transition| {
+        let request = Request { amount: Amount::Scale(scale), region, transition, ..Request::count(1) };
+        s.sample(&one, offsets, &request).unwrap()
     };
     let eps = 1e-6;
     let centroids = CentroidOffsets::new(lib);
     let baked = crate::lut::tests::tiny_table();
     let detached = DetachedLast(baked);
-    for (what, at, offsets, continuous) in [
-        ("level", lambda / area(3), &centroids as &dyn OffsetTable, true),
-        ("rank range 12 + ½/λ", (12.0 + 0.5 / lambda) / area(3), &centroids, true),
-        ("level without anchor", lambda / area(3), &ZeroOffsets, false),
-        ("level, baked table", lambda / area(3), baked, true),
-        ("rank range 12 + ½/λ, baked table", (12.0 + 0.5 / lambda) / area(3), baked, true),
-        ("rank range 30 + ½/λ, baked table", (30.0 + 0.5 / lambda) / area(3), baked, true),
-        ("level, baked table with column λ at the centroids", lambda / area(3), &detached, false),
+    let (blend, per_parent) = (Transition::Blend, Transition::PerParent);
+    for (what, at, offsets, transition, continuous) in [
+        ("level", lambda / area(3), &centroids as &dyn OffsetTable, blend, true),
+        ("rank range 12 + ½/λ", (12.0 + 0.5 / lambda) / area(3), &centroids, blend, true),
+        ("level without anchor", lambda / area(3), &ZeroOffsets, blend, false),
+        ("level, baked table", lambda / area(3), baked, blend, true),
+        ("rank range 12 + ½/λ, baked table", (12.0 + 0.5 / lambda) / area(3), baked, blend, true),
+        ("rank range 30 + ½/λ, baked table", (30.0 + 0.5 / lambda) / area(3), baked, blend, true),
+        ("level, baked table with column λ at the centroids", lambda / area(3), &detached, blend, false),
+        ("level, baked table, per parent", lambda / area(3), baked, per_parent, true),
+        (
+            "rank range 12 + ½/λ, baked table, per parent",
+            (12.0 + 0.5 / lambda) / area(3),
+            baked,
+            per_parent,
+            true,
+        ),
+        // Rank 18's parents halfway through their passage (their dither is ½).
+        ("rank range 12.5, baked table, per parent", 12.5 / area(3), baked, per_parent, true),
+        ("rank range 13, baked table, per parent", 13.0 / area(3), baked, per_parent, true),
     ] {
-        let (lo, hi) = (run(at * (1.0 - eps), offsets), run(at * (1.0 + eps), offsets));
+        let (lo, hi) =
+            (run(at * (1.0 - eps), offsets, transition), run(at * (1.0 + eps), offsets, transition));
         let (nl, nh) = (lo.samples.len() as f64, hi.samples.len() as f64);
         assert!(nl > 1000.0, "{what}: {nl} samples");
         let spacing = (0.16 / nl).sqrt();
@@ -287,6 +300,38 @@ fn sampling_is_continuous_across_level_and_rank_transitions() {
             assert!(far < 0.005, "{what}: {:.2}% of the points moved", 100.0 * far);
         } else {
             assert!(far > 0.5, "control {what}: only {:.2}% of the points moved", 100.0 * far);
+        }
+    }
+}
+
+/// The two transitions put every sample at the same place at a whole rank range (every
+/// parent wholly in its column; within 10⁻⁶ spacings of a sample of the other) and at
+/// different places between (control: at 12.5 most samples have none within 1 % of a
+/// spacing).
+#[test]
+fn transitions_agree_at_whole_rank_ranges_only() {
+    let lib = default_library();
+    let s = sampler();
+    let lambda = f64::from(lib.subdivision().lambda());
+    let m = lib.shapes().polyhexes().cell_count() as f64;
+    let one = Procedural::Constant(1.0);
+    let area3 = m * 3f64.sqrt() / 2.0 / lambda.powi(3) / (ROOT_SIDE * ROOT_SIDE);
+    let region = Some(Rect::new(DVec2::splat(0.3), DVec2::splat(0.7)).unwrap());
+    let baked = crate::lut::tests::tiny_table();
+    let run = |rho: f64, transition: Transition| {
+        let request = Request { amount: Amount::Scale(rho / area3), region, transition, ..Request::count(1) };
+        s.sample(&one, baked, &request).unwrap().samples
+    };
+    for (rho, same) in [(12.0 + 1e-9, true), (12.5, false), (20.0 - 1e-9, true)] {
+        let (a, b) = (run(rho, Transition::Blend), run(rho, Transition::PerParent));
+        let spacing = (0.16 / a.len() as f64).sqrt();
+        let d = nearest_distances(&a, &b, spacing);
+        let moved = d.iter().filter(|&&x| x > 0.01 * spacing).count() as f64 / d.len() as f64;
+        if same {
+            assert_eq!(a.len(), b.len(), "ρ = {rho}");
+            assert!(d.iter().all(|&x| x < 1e-6 * spacing), "ρ = {rho}: {:.2}% moved", 100.0 * moved);
+        } else {
+            assert!(moved > 0.5, "control ρ = {rho}: only {:.1}% differ", 100.0 * moved);
         }
     }
 }

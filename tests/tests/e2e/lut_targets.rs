@@ -220,6 +220,7 @@ fn a_million_blue_points_are_isotropic_and_have_no_2d_peak() {
         amount: Amount::Count(1_000_000),
         region: None,
         threshold: Threshold::default(),
+        transition: Default::default(),
         seed: 1,
         max_level: None,
     };

@@ -232,3 +232,37 @@ fn a_level_limit_caps_the_level_column() {
     assert_refused(&o, "--max-level 0");
     assert!(!out.exists());
 }
+
+/// `--transition per-parent` reaches the sampler: with the shipped table, uniform samples at a
+/// fractional rank range (10⁴ points land at about 5.7) differ from `blend`'s and are
+/// reproducible, with the same count (the transition moves samples, it does not emit them);
+/// `blend` is the default (control: the flag's absence gives its bytes). A bad value is
+/// refused. (That the two agree at whole rank ranges is `sampler::tests::transitions_agree_at_whole_rank_ranges_only`.)
+#[test]
+fn the_transition_flag_moves_samples_between_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec!["sample", "-n", "10000", "--density-fn", "constant", "-o", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = trihex(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read(&out).unwrap()
+    };
+    let blend = run("b.csv", &["--transition", "blend"]);
+    let per_parent = run("p.csv", &["--transition", "per-parent"]);
+    assert_ne!(blend, per_parent, "between columns the transitions differ");
+    assert_eq!(per_parent, run("p2.csv", &["--transition", "per-parent"]), "reproducible");
+    assert_eq!(blend, run("d.csv", &[]), "blend is the default");
+    let lines = |b: &[u8]| b.iter().filter(|&&c| c == b'\n').count() as f64;
+    assert!(
+        (lines(&blend) / lines(&per_parent) - 1.0).abs() < 0.002,
+        "{} and {} lines",
+        lines(&blend),
+        lines(&per_parent)
+    );
+    let bad = dir.path().join("x.csv");
+    let o = trihex(&["sample", "-n", "100", "--transition", "sideways", "-o", bad.to_str().unwrap()]);
+    assert_refused(&o, "sideways");
+    assert!(!bad.exists());
+}

@@ -154,7 +154,14 @@ impl<'a, D: Density + ?Sized> Case<'a, D> {
     pub fn new(method: Method, target: &'a Target<'a, D>, n: usize) -> Option<Case<'a, D>> {
         let state = match (method.threshold(), target.grid) {
             (Some(threshold), _) => State::Tile(
-                Request { amount: Amount::Count(n), region: None, threshold, seed: SEED, max_level: None },
+                Request {
+                    amount: Amount::Count(n),
+                    region: None,
+                    threshold,
+                    seed: SEED,
+                    max_level: None,
+                    transition: Default::default(),
+                },
                 SampleBuffers::default(),
             ),
             (None, Some(grid)) => {
