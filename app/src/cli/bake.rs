@@ -132,6 +132,11 @@ pub struct Args {
     /// between them needs. Columns then depend on the ones below (see README).
     #[arg(long)]
     warm_start: bool,
+    /// The sampler's --transition the table is baked for (recorded in its metadata): with
+    /// --between, the fractional ranges are optimized as that transition samples them;
+    /// `per-parent` also leaves out the halfway lattice guard, which models the blend.
+    #[arg(long, value_enum, default_value_t = super::lut_args::TransitionArg::Blend)]
+    transition: super::lut_args::TransitionArg,
     /// `--target gbn` only: the Gaussian kernel width σ in mean point spacings (σ·√N), each
     /// in [0.1, 2]: `S` for every column, or knots `C:S,C:S,…` (increasing columns,
     /// interpolated linearly, held beyond the ends), e.g. `1:0.5,9:0.55,36:0.65`. Default 0.7,
@@ -205,6 +210,7 @@ pub fn run(args: &Args) -> Result<()> {
     params.between = args.between;
     params.between_weight = args.between_weight;
     params.warm_start = args.warm_start;
+    params.transition = args.transition.transition();
     let lib = args.tiling.library()?;
     let base = match (&args.from, &args.columns) {
         (Some(path), Some(list)) => {

@@ -30,7 +30,7 @@ use crate::DVec2;
 use crate::optimize::gbn::KERNEL_CUTOFF_SIGMAS;
 use crate::optimize::target::interpolate;
 use crate::optimize::{GbnParams, PairForces, PcfMatchError, Target, TorusGrid, gbn_forces};
-use crate::sampling::{between_columns, dither};
+use crate::sampling::{Transition, between_columns, dither};
 use crate::tiling::RuleLibrary;
 use crate::tiling::traverse::TraverseError;
 
@@ -188,6 +188,13 @@ pub struct BakeParams {
     /// columns keeps more of each one's cancellation. Columns then depend on the ones below,
     /// as with the lattice guard.
     pub warm_start: bool,
+    /// The sampler's [`Transition`] the fractional ranges of `between` are optimized for (and
+    /// the table is meant to be sampled with): [`Transition::Blend`] puts every parent at the
+    /// same mix of the two columns, [`Transition::PerParent`] each parent wholly in one
+    /// column but during its own short passage, beside parents of the other column. The
+    /// halfway lattice guard (`lattice_halfway`) models the blend and is not used with
+    /// per-parent passages, in which each column's own guard holds.
+    pub transition: Transition,
     /// Root seed of the window's tiling.
     pub seed: u64,
 }
@@ -211,6 +218,7 @@ impl BakeParams {
             between: 0,
             between_weight: 1.0,
             warm_start: false,
+            transition: Transition::Blend,
             seed,
         }
     }
@@ -226,7 +234,7 @@ impl BakeParams {
     }
 
     /// One line for the file's metadata (`lattice_generations` and `between` only when not
-    /// 0, `warm_start` only when on; `lattice_target`, `lattice_relative`, `lattice_step`, `lattice_halfway` and
+    /// 0, `warm_start` and `transition` only when not the default; `lattice_target`, `lattice_relative`, `lattice_step`, `lattice_halfway` and
     /// `lattice_class_parents` only with the guard and when not the default, so files baked
     /// before they existed keep their bytes).
     pub fn describe(&self) -> String {
@@ -262,6 +270,9 @@ impl BakeParams {
         }
         if self.warm_start {
             line.push_str(" warm_start=1");
+        }
+        if self.transition == Transition::PerParent {
+            line.push_str(" transition=per-parent");
         }
         line
     }
@@ -801,24 +812,26 @@ impl Forces {
 }
 
 /// The children of parent `p` of `window` that the sampler emits for a uniform density at the
-/// fractional rank range `rho` ∈ (`column` − 1, `column`), in rank order: child i iff
-/// i + u < ρ, u the parent's [`dither`] (ALGORITHM.md §7), at its offset by
-/// [`between_columns`] from the column below (`lower`, rows × (column − 1)) and this one
-/// (`own`, rows × column). `emit(i, offset, weight)` gets each with the weight of its entry
-/// in `own` in its offset (∂offset/∂own: the interpolation fraction, or 1).
+/// fractional rank range `rho` ∈ (`column` − 1, `column`) with `transition`, in rank order:
+/// child i iff i + u < ρ, u the parent's [`dither`] (ALGORITHM.md §7), at its offset by
+/// [`between_columns`] (at the parent's [`Transition::column`]) from the column below
+/// (`lower`, rows × (column − 1)) and this one (`own`, rows × column). `emit(i, offset,
+/// weight)` gets each with the weight of its entry in `own` in its offset (∂offset/∂own: the
+/// interpolation fraction, or 1).
 pub(super) fn fractional_children(
     window: &Window,
     p: usize,
     column: usize,
-    rho: f64,
+    (rho, transition): (f64, Transition),
     (lower, own): (&[DVec2], &[DVec2]),
     mut emit: impl FnMut(usize, DVec2, f64),
 ) {
     let (row, below) = (window.row(p), column - 1);
     let u = dither(window.rank(p), window.lambda());
-    let frac = rho - below as f64;
+    let at = transition.column(rho, u);
+    let frac = at - below as f64;
     for i in (0..column).take_while(|&i| i as f64 + u < rho) {
-        let offset = between_columns(rho, i as u32, |c| {
+        let offset = between_columns(at, i as u32, |c| {
             if c as usize == column { own[row * column + i] } else { lower[row * below + i] }
         });
         emit(i, offset, if i < below { frac } else { 1.0 });
@@ -934,7 +947,7 @@ fn optimize_column(
     let counted = mask.iter().filter(|m| **m).count() as f64;
     let mut lattice_guards = match guarded {
         Some(guarded) => {
-            let halfway = lower.is_some() && params.lattice_halfway;
+            let halfway = lower.is_some() && params.lattice_halfway && params.transition == Transition::Blend;
             Some(lattice_guards(guarded, window, column, params, counted, halfway)?)
         }
         None => None,
@@ -1025,11 +1038,18 @@ fn optimize_column(
                 between_mask.clear();
                 let rho = below as f64 + f;
                 for p in 0..parents {
-                    fractional_children(window, p, column, rho, (lower, offsets), |i, offset, weight| {
-                        between_points.push(to_torus(p, i, offset));
-                        between_slots.push((window.row(p) * column + i, weight));
-                        between_mask.push(window.is_inner(p));
-                    });
+                    fractional_children(
+                        window,
+                        p,
+                        column,
+                        (rho, params.transition),
+                        (lower, offsets),
+                        |i, offset, weight| {
+                            between_points.push(to_torus(p, i, offset));
+                            between_slots.push((window.row(p) * column + i, weight));
+                            between_mask.push(window.is_inner(p));
+                        },
+                    );
                 }
                 let at = window.spacing_at(rho) * scale;
                 forces_of.compute(column, &mut grid, &between_points, at, &between_mask, &mut between_forces);

@@ -7,7 +7,7 @@ use super::bake::{bake_columns, initial_offsets, reference_spectrum};
 use super::eval::{quality, uniform_windows};
 use super::*;
 use crate::DVec2;
-use crate::sampling::{CentroidOffsets, OffsetTable, ParentKey, Sampler};
+use crate::sampling::{CentroidOffsets, OffsetTable, PER_PARENT_WIDTH, ParentKey, Sampler, Transition};
 use crate::tiling::RuleLibrary;
 use crate::tiling::shipped::{LibraryKey, library};
 
@@ -195,6 +195,11 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
             "lattice",
         ),
         (BakeParams { between: 1, ..tiny_params() }, " between=1 between_weight=1", "between"),
+        (
+            BakeParams { between: 1, transition: Transition::PerParent, ..tiny_params() },
+            " between=1 between_weight=1 transition=per-parent",
+            "per-parent",
+        ),
     ] {
         let all = run(&params);
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&params));
@@ -208,6 +213,8 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
     // change the guarded table.
     assert!(tables[2] != tables[0] && tables[2] != tables[1]);
     assert!(tables[3] != tables[0] && tables[3] != tables[2]);
+    // The fractional ranges in per-parent passages are other configurations than blended.
+    assert!(tables[5] != tables[4]);
 }
 
 /// A warm-started column starts from the column below as the bake leaves it, not from its own
@@ -804,7 +811,9 @@ fn fractional_children_glide_from_the_column_below_to_the_column() {
     let own: Vec<DVec2> = (0..rows * column).map(|k| value(k + 7_919)).collect();
     let children = |p: usize, rho: f64, columns: (&[DVec2], &[DVec2])| {
         let mut out = Vec::new();
-        fractional_children(&window, p, column, rho, columns, |i, o, w| out.push((i, o, w)));
+        fractional_children(&window, p, column, (rho, Transition::Blend), columns, |i, o, w| {
+            out.push((i, o, w))
+        });
         out
     };
     let mut last_at_half = 0;
@@ -841,4 +850,51 @@ fn fractional_children_glide_from_the_column_below_to_the_column() {
     let share = last_at_half as f64 / window.len() as f64;
     assert!((0.4..0.6).contains(&share), "share of parents emitting the last rank halfway: {share}");
     assert!(control_differs);
+}
+
+/// With per-parent passages the fractional ranges a bake optimizes (`BakeParams::transition`)
+/// put each parent wholly in one column away from its own passage: halfway between columns 4
+/// and 5, the parents whose dither is well below ½ emit five children at column 5's offsets
+/// (weight 1), those well above four at column 4's (weight 0). Control: blended, every parent
+/// sits at the mean.
+#[test]
+fn per_parent_fractional_children_are_wholly_in_one_column() {
+    use super::bake::fractional_children;
+    let window =
+        super::window::Window::build(lib(), KeyDesign::Position, 2_000, DVec2::splat(0.5), 3, 0.0).unwrap();
+    let (column, below) = (5, 4);
+    let rows = (0..window.len()).map(|p| window.row(p)).max().unwrap() + 1;
+    let value = |k: usize| DVec2::new((k as f64 * 0.618).fract() - 0.5, (k as f64 * 0.414).fract() - 0.5);
+    let lower: Vec<DVec2> = (0..rows * below).map(value).collect();
+    let own: Vec<DVec2> = (0..rows * column).map(|k| value(k + 7_919)).collect();
+    let rho = below as f64 + 0.5;
+    let (mut upper, mut lower_parents, mut blended_mean) = (0, 0, 0);
+    for p in 0..window.len() {
+        let (row, u) = (window.row(p), crate::sampling::dither(window.rank(p), 37));
+        let mut out = Vec::new();
+        fractional_children(&window, p, column, (rho, Transition::PerParent), (&lower, &own), |i, o, w| {
+            out.push((i, o, w))
+        });
+        if u < (0.5 - PER_PARENT_WIDTH) / (1.0 - PER_PARENT_WIDTH) {
+            upper += 1;
+            assert_eq!(out.len(), column, "parent {p} (u = {u})");
+            assert!(out.iter().all(|&(i, o, w)| o == own[row * column + i] && w == 1.0), "parent {p}");
+        } else if u > 0.5 / (1.0 - PER_PARENT_WIDTH) {
+            lower_parents += 1;
+            assert_eq!(out.len(), below, "parent {p} (u = {u})");
+            assert!(out.iter().all(|&(i, o, w)| o == lower[row * below + i] && w == 0.0), "parent {p}");
+        }
+        let mut mixed = Vec::new();
+        fractional_children(&window, p, column, (rho, Transition::Blend), (&lower, &own), |i, o, w| {
+            mixed.push((i, o, w))
+        });
+        blended_mean += mixed
+            .iter()
+            .filter(|&&(i, o, _)| {
+                i < below && (o - 0.5 * (lower[row * below + i] + own[row * column + i])).length() < 1e-12
+            })
+            .count();
+    }
+    assert!(upper > window.len() / 3 && lower_parents > window.len() / 3, "{upper} and {lower_parents}");
+    assert_eq!(blended_mean, window.len() * below, "control: blended, every parent at the mean");
 }
