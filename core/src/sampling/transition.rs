@@ -1,9 +1,9 @@
 //! How a parent's children move between two rank-range columns as its density rises.
 //!
 //! At a fractional rank range ρ = c + t (0 < t < 1) the sampler emits ranks below c of every
-//! parent and rank c of the parents whose dither u is below t ([`super::dither`]). Where the
-//! emitted children sit is the offset table's columns c and c + 1 mixed by a weight s, and
-//! the two rules here differ only in s:
+//! parent and rank c of the parents whose dither u = (their rank in their parent + ½)/λ is
+//! below t. Where the emitted children sit is the offset table's columns c and c + 1 mixed by
+//! a weight s, and the two rules here differ only in s:
 //!
 //! - [`Transition::Blend`] (the authors', ALGORITHM.md §7): s = t for every parent, so every
 //!   parent sits halfway between its two columns at t = ½. A table baked column by column
