@@ -44,7 +44,7 @@ use trihex::density::{Density, DensityGrid, DensityMapping, ImageDensity, ImageL
 use trihex::lut::bake::initial_offsets;
 use trihex::lut::table::{entries_per_row, entry, quantum};
 use trihex::lut::{KeyDesign, LutMeta, OffsetLut};
-use trihex::sampling::{Amount, CentroidOffsets, OffsetTable, Request, SampleBuffers, Sampler, Threshold};
+use trihex::sampling::{CentroidOffsets, OffsetTable, Request, SampleBuffers, Sampler, Threshold};
 use trihex::seed::splitmix64;
 use trihex::tiling::{LibraryKey, library};
 
@@ -106,14 +106,7 @@ impl Tile {
 
     /// Samples `density` to [`N`] points with `threshold`; returns the count.
     fn run<D: Density + ?Sized>(&mut self, density: &D, threshold: Threshold) -> usize {
-        let request = Request {
-            amount: Amount::Count(N),
-            region: None,
-            threshold,
-            seed: 1,
-            max_level: None,
-            transition: Default::default(),
-        };
+        let request = Request { threshold, ..Request::count(N) };
         self.sampler
             .sample_into(black_box(density), &self.offsets, &request, &mut self.buffers)
             .expect("sampling");
@@ -127,14 +120,7 @@ impl Tile {
         offsets: &O,
         threshold: Threshold,
     ) -> usize {
-        let request = Request {
-            amount: Amount::Count(N),
-            region: None,
-            threshold,
-            seed: 1,
-            max_level: None,
-            transition: Default::default(),
-        };
+        let request = Request { threshold, ..Request::count(N) };
         self.sampler.sample_into(black_box(density), offsets, &request, &mut self.buffers).expect("sampling");
         self.buffers.samples.len()
     }

@@ -793,6 +793,19 @@ fn row_frequencies_match_the_rows_of_a_large_window() {
     assert!(gap < 1e-9, "position shares summed per parent shape differ by {gap}");
 }
 
+/// The window (2 000 parents, position key), its row count and distinct made-up entries of
+/// columns `column` − 1 and `column` (rows × (column − 1) and rows × column) that the
+/// fractional-children tests read.
+fn fractional_fixture(column: usize) -> (super::window::Window, usize, Vec<DVec2>, Vec<DVec2>) {
+    let window =
+        super::window::Window::build(lib(), KeyDesign::Position, 2_000, DVec2::splat(0.5), 3, 0.0).unwrap();
+    let rows = (0..window.len()).map(|p| window.row(p)).max().unwrap() + 1;
+    let value = |k: usize| DVec2::new((k as f64 * 0.618).fract() - 0.5, (k as f64 * 0.414).fract() - 0.5);
+    let lower: Vec<DVec2> = (0..rows * (column - 1)).map(value).collect();
+    let own: Vec<DVec2> = (0..rows * column).map(|k| value(k + 7_919)).collect();
+    (window, rows, lower, own)
+}
+
 /// The fractional rank ranges `BakeParams::between` optimizes are the sampler's, continuous
 /// at both ends: just above c − 1 every parent emits ranks 0 … c − 2 at the column below's
 /// offsets, just below c all c ranks at this column's; halfway, ranks under c − 1 sit at the
@@ -802,13 +815,8 @@ fn row_frequencies_match_the_rows_of_a_large_window() {
 #[test]
 fn fractional_children_glide_from_the_column_below_to_the_column() {
     use super::bake::fractional_children;
-    let window =
-        super::window::Window::build(lib(), KeyDesign::Position, 2_000, DVec2::splat(0.5), 3, 0.0).unwrap();
     let (column, below) = (5, 4);
-    let rows = (0..window.len()).map(|p| window.row(p)).max().unwrap() + 1;
-    let value = |k: usize| DVec2::new((k as f64 * 0.618).fract() - 0.5, (k as f64 * 0.414).fract() - 0.5);
-    let lower: Vec<DVec2> = (0..rows * below).map(value).collect();
-    let own: Vec<DVec2> = (0..rows * column).map(|k| value(k + 7_919)).collect();
+    let (window, rows, lower, own) = fractional_fixture(column);
     let children = |p: usize, rho: f64, columns: (&[DVec2], &[DVec2])| {
         let mut out = Vec::new();
         fractional_children(&window, p, column, (rho, Transition::Blend), columns, |i, o, w| {
@@ -860,13 +868,8 @@ fn fractional_children_glide_from_the_column_below_to_the_column() {
 #[test]
 fn per_parent_fractional_children_are_wholly_in_one_column() {
     use super::bake::fractional_children;
-    let window =
-        super::window::Window::build(lib(), KeyDesign::Position, 2_000, DVec2::splat(0.5), 3, 0.0).unwrap();
     let (column, below) = (5, 4);
-    let rows = (0..window.len()).map(|p| window.row(p)).max().unwrap() + 1;
-    let value = |k: usize| DVec2::new((k as f64 * 0.618).fract() - 0.5, (k as f64 * 0.414).fract() - 0.5);
-    let lower: Vec<DVec2> = (0..rows * below).map(value).collect();
-    let own: Vec<DVec2> = (0..rows * column).map(|k| value(k + 7_919)).collect();
+    let (window, _, lower, own) = fractional_fixture(column);
     let rho = below as f64 + 0.5;
     let (mut upper, mut lower_parents, mut blended_mean) = (0, 0, 0);
     for p in 0..window.len() {

@@ -232,6 +232,15 @@ fn nearest_distances(a: &[Sample], b: &[Sample], cell: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The unit-square area of a level-`k` tile of the default tiling (m cells of √3/2 each at
+/// level 0, λ times smaller per level).
+fn tile_area(k: i32) -> f64 {
+    let lib = default_library();
+    let lambda = f64::from(lib.subdivision().lambda());
+    let m = lib.shapes().polyhexes().cell_count() as f64;
+    m * 3f64.sqrt() / 2.0 / lambda.powi(k) / (ROOT_SIDE * ROOT_SIDE)
+}
+
 /// Sampling a constant density just below and just above a level transition (a tile's ρ
 /// crossing λ) and a rank-range transition (ρ crossing 12 + u for the tiles of rank 0, which
 /// then gain their 13th child) gives nearly the same points, with the centroid table and with
@@ -244,9 +253,7 @@ fn sampling_is_continuous_across_level_and_rank_transitions() {
     let lib = default_library();
     let s = sampler();
     let lambda = f64::from(lib.subdivision().lambda());
-    let m = lib.shapes().polyhexes().cell_count() as f64;
     let one = Procedural::Constant(1.0);
-    let area = |k: i32| m * 3f64.sqrt() / 2.0 / lambda.powi(k) / (ROOT_SIDE * ROOT_SIDE);
     // A tile of level 3 descends when s·a_3 ≥ λ; ρ = s·a_3 crosses an integer r at s = r/a_3.
     let region = Some(Rect::new(DVec2::splat(0.3), DVec2::splat(0.7)).unwrap());
     let run = |scale: f64, offsets: &dyn OffsetTable, transition: Transition| {
@@ -259,24 +266,24 @@ fn sampling_is_continuous_across_level_and_rank_transitions() {
     let detached = DetachedLast(baked);
     let (blend, per_parent) = (Transition::Blend, Transition::PerParent);
     for (what, at, offsets, transition, continuous) in [
-        ("level", lambda / area(3), &centroids as &dyn OffsetTable, blend, true),
-        ("rank range 12 + ½/λ", (12.0 + 0.5 / lambda) / area(3), &centroids, blend, true),
-        ("level without anchor", lambda / area(3), &ZeroOffsets, blend, false),
-        ("level, baked table", lambda / area(3), baked, blend, true),
-        ("rank range 12 + ½/λ, baked table", (12.0 + 0.5 / lambda) / area(3), baked, blend, true),
-        ("rank range 30 + ½/λ, baked table", (30.0 + 0.5 / lambda) / area(3), baked, blend, true),
-        ("level, baked table with column λ at the centroids", lambda / area(3), &detached, blend, false),
-        ("level, baked table, per parent", lambda / area(3), baked, per_parent, true),
+        ("level", lambda / tile_area(3), &centroids as &dyn OffsetTable, blend, true),
+        ("rank range 12 + ½/λ", (12.0 + 0.5 / lambda) / tile_area(3), &centroids, blend, true),
+        ("level without anchor", lambda / tile_area(3), &ZeroOffsets, blend, false),
+        ("level, baked table", lambda / tile_area(3), baked, blend, true),
+        ("rank range 12 + ½/λ, baked table", (12.0 + 0.5 / lambda) / tile_area(3), baked, blend, true),
+        ("rank range 30 + ½/λ, baked table", (30.0 + 0.5 / lambda) / tile_area(3), baked, blend, true),
+        ("level, baked table with column λ at the centroids", lambda / tile_area(3), &detached, blend, false),
+        ("level, baked table, per parent", lambda / tile_area(3), baked, per_parent, true),
         (
             "rank range 12 + ½/λ, baked table, per parent",
-            (12.0 + 0.5 / lambda) / area(3),
+            (12.0 + 0.5 / lambda) / tile_area(3),
             baked,
             per_parent,
             true,
         ),
         // Rank 18's parents halfway through their passage (their dither is ½).
-        ("rank range 12.5, baked table, per parent", 12.5 / area(3), baked, per_parent, true),
-        ("rank range 13, baked table, per parent", 13.0 / area(3), baked, per_parent, true),
+        ("rank range 12.5, baked table, per parent", 12.5 / tile_area(3), baked, per_parent, true),
+        ("rank range 13, baked table, per parent", 13.0 / tile_area(3), baked, per_parent, true),
     ] {
         let (lo, hi) =
             (run(at * (1.0 - eps), offsets, transition), run(at * (1.0 + eps), offsets, transition));
@@ -310,12 +317,9 @@ fn sampling_is_continuous_across_level_and_rank_transitions() {
 /// spacing).
 #[test]
 fn transitions_agree_at_whole_rank_ranges_only() {
-    let lib = default_library();
     let s = sampler();
-    let lambda = f64::from(lib.subdivision().lambda());
-    let m = lib.shapes().polyhexes().cell_count() as f64;
     let one = Procedural::Constant(1.0);
-    let area3 = m * 3f64.sqrt() / 2.0 / lambda.powi(3) / (ROOT_SIDE * ROOT_SIDE);
+    let area3 = tile_area(3);
     let region = Some(Rect::new(DVec2::splat(0.3), DVec2::splat(0.7)).unwrap());
     let baked = crate::lut::tests::tiny_table();
     let run = |rho: f64, transition: Transition| {

@@ -13,7 +13,7 @@ use trihex::DVec2;
 use trihex::density::Procedural;
 use trihex::lut::eval::{ColumnQuality, gbn_reference, max_radial_deviation, quality, uniform_windows};
 use trihex::lut::shipped;
-use trihex::sampling::{Amount, CentroidOffsets, OffsetTable, Request, Sampler, Threshold};
+use trihex::sampling::{CentroidOffsets, OffsetTable, Request, Sampler};
 use trihex::spectrum::{self, SpectrumOptions};
 use trihex::tiling::{LibraryKey, RuleLibrary, library};
 use trihex_tests::{shared_dir, stderr, stdout, trihex};
@@ -216,14 +216,7 @@ fn step_table_meets_the_step_targets_at_every_rank_range() {
 #[ignore = "a minute: 10⁶ points and their 2D spectrum"]
 fn a_million_blue_points_are_isotropic_and_have_no_2d_peak() {
     let sampler = Sampler::new(default_library()).expect("sampler");
-    let request = Request {
-        amount: Amount::Count(1_000_000),
-        region: None,
-        threshold: Threshold::default(),
-        transition: Default::default(),
-        seed: 1,
-        max_level: None,
-    };
+    let request = Request::count(1_000_000);
     let out = sampler.sample(&Procedural::Constant(1.0), &blue(), &request).expect("sampling");
     let points: Vec<DVec2> = out.samples.iter().map(|s| s.position).collect();
     let options = SpectrumOptions { method: spectrum::Method::Fast, ..SpectrumOptions::default() };

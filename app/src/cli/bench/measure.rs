@@ -7,7 +7,7 @@ use trihex::DVec2;
 use trihex::baseline::{DensitySampleError, density_iid, density_jittered};
 use trihex::density::{Density, DensityGrid};
 use trihex::metrics::cell_error;
-use trihex::sampling::{Amount, CentroidOffsets, Request, SampleBuffers, Sampler, Threshold};
+use trihex::sampling::{CentroidOffsets, Request, SampleBuffers, Sampler, Threshold};
 use trihex::spectrum::{
     ANISOTROPY_BAND, Method as SpectrumMethod, P_LOW_F_HI, anisotropy_stats, low_frequency_power,
     periodogram, radial_spectrum,
@@ -153,17 +153,9 @@ impl<'a, D: Density + ?Sized> Case<'a, D> {
     /// does not have.
     pub fn new(method: Method, target: &'a Target<'a, D>, n: usize) -> Option<Case<'a, D>> {
         let state = match (method.threshold(), target.grid) {
-            (Some(threshold), _) => State::Tile(
-                Request {
-                    amount: Amount::Count(n),
-                    region: None,
-                    threshold,
-                    seed: SEED,
-                    max_level: None,
-                    transition: Default::default(),
-                },
-                SampleBuffers::default(),
-            ),
+            (Some(threshold), _) => {
+                State::Tile(Request { threshold, seed: SEED, ..Request::count(n) }, SampleBuffers::default())
+            }
             (None, Some(grid)) => {
                 let sample = if method == Method::Iid { density_iid } else { density_jittered };
                 State::Baseline(sample, grid, Vec::new())
