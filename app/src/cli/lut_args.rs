@@ -17,11 +17,11 @@ use trihex::sampling::{CentroidOffsets, OffsetTable, Transition};
 use trihex::tiling::RuleLibrary;
 
 /// `--transition`: how a parent's samples move between two columns of the table as the
-/// density rises (`trihex::sampling::Transition`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+/// density rises (`trihex::sampling::Transition`). Without the flag a run takes the table's
+/// own ([`transition`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum TransitionArg {
-    /// Every parent at the same mix of its two columns (the authors' rule, the default).
-    #[default]
+    /// Every parent at the same mix of its two columns (the authors' rule).
     Blend,
     /// Each parent passes from one column to the next near its own dither: fewer lattice
     /// peaks between columns with a lattice-guarded table, more low-frequency power.
@@ -36,6 +36,13 @@ impl TransitionArg {
             TransitionArg::PerParent => Transition::PerParent,
         }
     }
+}
+
+/// The transition a run uses: `flag`'s if given, else the one `table` was baked for
+/// ([`OffsetTable::transition`]: per-parent for the shipped `blue`, blend for `step`, `none`
+/// and tables baked without `bake --transition`).
+pub fn transition(flag: Option<TransitionArg>, table: &dyn OffsetTable) -> Transition {
+    flag.map_or_else(|| table.transition(), TransitionArg::transition)
 }
 
 /// The `--lut` value that selects no table.

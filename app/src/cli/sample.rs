@@ -70,9 +70,10 @@ pub struct Args {
     threshold: ThresholdArg,
     /// How a parent's samples move between two columns of the offset table as the density
     /// rises: `blend` (every parent at the same mix) or `per-parent` (each parent passes on
-    /// its own; see README).
-    #[arg(long, value_enum, default_value_t = lut_args::TransitionArg::Blend)]
-    transition: lut_args::TransitionArg,
+    /// its own; see README). Default: the one the table was baked for (`per-parent` for
+    /// `blue`, `blend` for `step`, `none` and tables baked without `bake --transition`).
+    #[arg(long, value_enum)]
+    transition: Option<lut_args::TransitionArg>,
     #[command(flatten)]
     tiling: TilingArgs,
     /// Lay a uniform count out by rank instead (no density, no window): the whole square,
@@ -138,7 +139,7 @@ pub fn run(args: &Args) -> Result<()> {
         amount: Amount::Count(args.count),
         region: window,
         threshold: args.threshold.threshold(),
-        transition: args.transition.transition(),
+        transition: Some(lut_args::transition(args.transition, offsets.as_ref())),
         seed: args.seed,
         max_level: args.max_level,
     };

@@ -73,9 +73,10 @@ pub struct Args {
     lut: Option<String>,
     /// How a parent's dots move between two columns of the offset table as the density
     /// rises: `blend` (every parent at the same mix) or `per-parent` (each parent passes on
-    /// its own; see README).
-    #[arg(long, value_enum, default_value_t = lut_args::TransitionArg::Blend)]
-    transition: lut_args::TransitionArg,
+    /// its own; see README). Default: the one the table was baked for (`per-parent` for
+    /// `blue`, `blend` for `step`, `none` and tables baked without `bake --transition`).
+    #[arg(long, value_enum)]
+    transition: Option<lut_args::TransitionArg>,
     /// Page size: A0–A6, Letter, Legal (turned to the image's orientation, see
     /// --orientation) or WIDTHxHEIGHT with a unit, mm, cm or in (e.g. 300x200mm, 11x8.5in; as
     /// given). The SVG is in mm whatever the unit.
@@ -225,7 +226,7 @@ pub fn run(args: &Args) -> Result<()> {
         amount: Amount::Count(args.count),
         region: None,
         threshold: Threshold::default(),
-        transition: args.transition.transition(),
+        transition: Some(lut_args::transition(args.transition, offsets.as_ref())),
         seed: args.seed,
         max_level: args.max_level,
     };
@@ -352,7 +353,7 @@ fn metadata(
         ),
         ("table", lut_args::describe(lut)),
         ("threshold", format!("{:?}", request.threshold)),
-        ("transition", format!("{:?}", request.transition)),
+        ("transition", format!("{:?}", request.transition.unwrap_or_default())),
         ("dot radius", size_text.to_string()),
         (
             "page",

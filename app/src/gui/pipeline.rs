@@ -213,7 +213,7 @@ impl Pipeline {
             amount,
             region,
             threshold: Threshold::default(),
-            transition: Default::default(),
+            transition: None,
             seed: spec.seed,
             max_level: spec.max_level,
         };

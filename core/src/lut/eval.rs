@@ -62,7 +62,7 @@ pub fn uniform_windows<O: OffsetTable + ?Sized>(
                 amount: Amount::Scale(scale),
                 region: Some(Rect::square(min, w)?),
                 threshold: Threshold::ParentMean,
-                transition: Default::default(),
+                transition: None,
                 seed: s,
                 max_level: None,
             };

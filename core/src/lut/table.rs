@@ -10,7 +10,9 @@
 
 use super::key::KeyDesign;
 use crate::DVec2;
-use crate::sampling::{CentroidOffsets, OffsetTable, ParentKey, between_columns, complex_mul, lerp};
+use crate::sampling::{
+    CentroidOffsets, OffsetTable, ParentKey, Transition, between_columns, complex_mul, lerp,
+};
 use crate::tiling::{RuleLibrary, ShapeBounds};
 
 /// Fixed-point steps per mean spacing of a column's points: a stored offset is an i8 pair
@@ -55,6 +57,19 @@ pub struct LutMeta {
     pub seed: u64,
     /// The trihex version that baked it.
     pub version: String,
+}
+
+impl LutMeta {
+    /// The sampler's transition the table was baked for: `params` names it as
+    /// `transition=per-parent` ([`crate::lut::BakeParams::describe`] writes it only when not
+    /// the default), otherwise [`Transition::Blend`] (tables baked before the flag existed).
+    pub fn transition(&self) -> Transition {
+        if self.params.split_whitespace().any(|word| word == "transition=per-parent") {
+            Transition::PerParent
+        } else {
+            Transition::Blend
+        }
+    }
 }
 
 /// Why a table cannot be built from given offsets.
@@ -374,6 +389,10 @@ impl OffsetTable for OffsetLut {
 
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn transition(&self) -> Transition {
+        self.meta.transition()
     }
 }
 

@@ -207,6 +207,9 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
         assert!(plain != all, "{word}: the option changes the table");
         assert!(params.describe().ends_with(line), "{}", params.describe());
         assert!(!tiny_params().describe().contains(word), "{}", tiny_params().describe());
+        // The metadata line tells the sampler which transition the table is for.
+        let meta = |params: &BakeParams| LutMeta { params: params.describe(), ..LutMeta::default() };
+        assert_eq!(meta(&params).transition(), params.transition, "{word}");
         tables.push(all);
     }
     // The relative target with the shorter step, and the guard without its halfway part,

@@ -13,6 +13,7 @@
 //! [`CentroidOffsets`], keeps every child at its centroid except that one anchor.
 
 use super::super::tiling::{RuleLibrary, ShapeBounds, ShapeId};
+use super::transition::Transition;
 use crate::DVec2;
 
 /// What a table may key its offsets on: the parent tile's shape, its rank in its own parent
@@ -40,6 +41,13 @@ pub trait OffsetTable: Send + Sync {
 
     /// A short name for reports and file metadata.
     fn name(&self) -> &str;
+
+    /// The transition between columns this table was made for: the sampler's when a
+    /// [`crate::sampling::Request`] names none. A baked table records it
+    /// ([`crate::lut::LutMeta::transition`]); the default is the authors' [`Transition::Blend`].
+    fn transition(&self) -> Transition {
+        Transition::Blend
+    }
 
     /// `out[j]` = [`interpolated_offset`]`(self, parent, column, j)` for j = 0 … out.len() − 1
     /// (fractional `column` ∈ [1, λ], `out.len()` ≤ λ): the offsets of one parent's children
@@ -135,6 +143,10 @@ impl<T: OffsetTable + ?Sized> OffsetTable for &T {
 
     fn name(&self) -> &str {
         (**self).name()
+    }
+
+    fn transition(&self) -> Transition {
+        (**self).transition()
     }
 
     #[inline]

@@ -129,8 +129,9 @@ pub struct Request {
     pub region: Option<Rect>,
     /// The emission rule.
     pub threshold: Threshold,
-    /// How a parent's children move between two columns of the offset table.
-    pub transition: Transition,
+    /// How a parent's children move between two columns of the offset table (None: the
+    /// table's own, [`OffsetTable::transition`]).
+    pub transition: Option<Transition>,
     /// The seed choosing the root's shape ([`Root::from_seed`]).
     pub seed: u64,
     /// The deepest level a sample may have (≥ 1; None: the tiling's deepest,
@@ -147,7 +148,7 @@ impl Request {
             amount: Amount::Count(count),
             region: None,
             threshold: Threshold::default(),
-            transition: Transition::default(),
+            transition: None,
             seed: 1,
             max_level: None,
         }
@@ -553,7 +554,7 @@ impl<'a> Sampler<'a> {
             offsets,
             region,
             threshold: request.threshold,
-            transition: request.transition,
+            transition: request.transition.unwrap_or_else(|| offsets.transition()),
             norm,
             scale,
             max_offset,

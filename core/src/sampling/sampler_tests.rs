@@ -257,7 +257,12 @@ fn sampling_is_continuous_across_level_and_rank_transitions() {
     // A tile of level 3 descends when s·a_3 ≥ λ; ρ = s·a_3 crosses an integer r at s = r/a_3.
     let region = Some(Rect::new(DVec2::splat(0.3), DVec2::splat(0.7)).unwrap());
     let run = |scale: f64, offsets: &dyn OffsetTable, transition: Transition| {
-        let request = Request { amount: Amount::Scale(scale), region, transition, ..Request::count(1) };
+        let request = Request {
+            amount: Amount::Scale(scale),
+            region,
+            transition: Some(transition),
+            ..Request::count(1)
+        };
         s.sample(&one, offsets, &request).unwrap()
     };
     let eps = 1e-6;
@@ -323,7 +328,12 @@ fn transitions_agree_at_whole_rank_ranges_only() {
     let region = Some(Rect::new(DVec2::splat(0.3), DVec2::splat(0.7)).unwrap());
     let baked = crate::lut::tests::tiny_table();
     let run = |rho: f64, transition: Transition| {
-        let request = Request { amount: Amount::Scale(rho / area3), region, transition, ..Request::count(1) };
+        let request = Request {
+            amount: Amount::Scale(rho / area3),
+            region,
+            transition: Some(transition),
+            ..Request::count(1)
+        };
         s.sample(&one, baked, &request).unwrap().samples
     };
     for (rho, same) in [(12.0 + 1e-9, true), (12.5, false), (20.0 - 1e-9, true)] {
@@ -338,6 +348,49 @@ fn transitions_agree_at_whole_rank_ranges_only() {
             assert!(moved > 0.5, "control ρ = {rho}: only {:.1}% differ", 100.0 * moved);
         }
     }
+}
+
+/// A baked table that says it was made for per-parent passages (as a table baked with
+/// `--transition per-parent` does in its metadata).
+struct PerParentTable<'a>(&'a crate::lut::OffsetLut);
+
+impl OffsetTable for PerParentTable<'_> {
+    fn offset(&self, parent: crate::sampling::ParentKey, column: u32, rank: u32) -> DVec2 {
+        self.0.offset(parent, column, rank)
+    }
+    fn max_offset(&self) -> f64 {
+        self.0.max_offset()
+    }
+    fn name(&self) -> &str {
+        "per-parent"
+    }
+    fn transition(&self) -> Transition {
+        Transition::PerParent
+    }
+}
+
+/// A request that names no transition takes the table's: between columns (ρ = 12.5) the
+/// samples of a table made for per-parent passages are those of `Some(PerParent)`, and a
+/// table with no say (the tiny bake, blended) gives those of `Some(Blend)`. Control: a named
+/// transition wins over the table's (per-parent table, `Some(Blend)`: the blended samples).
+#[test]
+fn a_request_without_transition_takes_the_tables() {
+    let s = sampler();
+    let one = Procedural::Constant(1.0);
+    let region = Some(Rect::new(DVec2::splat(0.3), DVec2::splat(0.7)).unwrap());
+    let baked = crate::lut::tests::tiny_table();
+    let claims = PerParentTable(baked);
+    let run = |offsets: &dyn OffsetTable, transition: Option<Transition>| {
+        let request =
+            Request { amount: Amount::Scale(12.5 / tile_area(3)), region, transition, ..Request::count(1) };
+        s.sample(&one, offsets, &request).unwrap().samples
+    };
+    let (blend, per_parent) = (run(baked, Some(Transition::Blend)), run(baked, Some(Transition::PerParent)));
+    assert_ne!(blend, per_parent, "the transitions differ at 12.5");
+    assert_eq!(baked.transition(), Transition::Blend);
+    assert_eq!(run(baked, None), blend, "a table with no say: blend");
+    assert_eq!(run(&claims, None), per_parent, "the table's own transition");
+    assert_eq!(run(&claims, Some(Transition::Blend)), blend, "the request's wins");
 }
 
 /// Exact level-0 position of the centroid of `tile` (mean of its m hex centres), rounded once

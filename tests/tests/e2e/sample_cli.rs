@@ -234,10 +234,11 @@ fn a_level_limit_caps_the_level_column() {
 }
 
 /// `--transition per-parent` reaches the sampler: with the shipped table, uniform samples at a
-/// fractional rank range (10⁴ points land at about 5.7) differ from `blend`'s and are
-/// reproducible, with the same count (the transition moves samples, it does not emit them);
-/// `blend` is the default (control: the flag's absence gives its bytes). A bad value is
-/// refused. (That the two agree at whole rank ranges is `sampler::tests::transitions_agree_at_whole_rank_ranges_only`.)
+/// fractional rank range (10⁴ points land at about 5.7) differ from `blend`'s, with the same
+/// count (the transition moves samples, it does not emit them); without the flag a run takes
+/// the table's own: `per-parent` for `blue`, whose metadata names it, `blend` for `step`,
+/// baked without it (each the control of the other). A bad value is refused. (That the two
+/// agree at whole rank ranges is `sampler::tests::transitions_agree_at_whole_rank_ranges_only`.)
 #[test]
 fn the_transition_flag_moves_samples_between_columns() {
     let dir = tempfile::tempdir().unwrap();
@@ -252,8 +253,10 @@ fn the_transition_flag_moves_samples_between_columns() {
     let blend = run("b.csv", &["--transition", "blend"]);
     let per_parent = run("p.csv", &["--transition", "per-parent"]);
     assert_ne!(blend, per_parent, "between columns the transitions differ");
-    assert_eq!(per_parent, run("p2.csv", &["--transition", "per-parent"]), "reproducible");
-    assert_eq!(blend, run("d.csv", &[]), "blend is the default");
+    assert_eq!(per_parent, run("d.csv", &[]), "blue is baked for per-parent passages");
+    // Of the two, step's default is not per-parent: blend.
+    let step = run("s.csv", &["--lut", "step"]);
+    assert_ne!(step, run("sp.csv", &["--lut", "step", "--transition", "per-parent"]), "step is blended");
     let lines = |b: &[u8]| b.iter().filter(|&&c| c == b'\n').count() as f64;
     assert!(
         (lines(&blend) / lines(&per_parent) - 1.0).abs() < 0.002,
