@@ -186,6 +186,7 @@ impl TrihexApp {
             source: s.source.clone(),
             mapping: s.mapping,
             table: s.table.clone(),
+            transition: s.transition.transition(),
             seed: s.seed,
             amount: s.amount,
             page: s.export.clone(),
@@ -370,6 +371,7 @@ impl TrihexApp {
             ("seed".to_string(), s.seed.to_string()),
             ("tiling".to_string(), super::pipeline::TILING.to_string()),
             ("table".to_string(), crate::cli::lut_args::describe(&s.table)),
+            ("transition".to_string(), format!("{:?}", full.transition)),
             ("dot radius".to_string(), format!("{:?}", self.dot_size())),
         ];
         let job = ExportJob {
@@ -781,6 +783,11 @@ impl TrihexApp {
     /// The image of the stipples on screen.
     pub fn shown_source(&self) -> Option<ImageSource> {
         self.shown().map(|s| s.source.clone())
+    }
+
+    /// The dots on screen, unit-square coordinates.
+    pub fn shown_points(&self) -> Vec<trihex::DVec2> {
+        self.shown().map_or_else(Vec::new, |s| s.points.to_vec())
     }
 
     /// Changes whenever the points on screen change.

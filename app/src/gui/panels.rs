@@ -10,7 +10,7 @@ use trihex::sampling::SampleSummary;
 
 use super::settings::{
     AmountSetting, BorderColour, COUNT_RANGE, DEFAULT_LEVEL_LIMIT, ImageSource, LUMINANCES, MAX_ZOOM_RANGE,
-    PER_MM2_RANGE, Settings, SizeMode,
+    PER_MM2_RANGE, Settings, SizeMode, TransitionSetting,
 };
 use crate::cli::lut_args;
 use crate::cli::stipple::dot_size::MAX_DOT_MM;
@@ -224,6 +224,24 @@ fn sampling_section(ui: &mut egui::Ui, s: &mut Settings, info: &Info<'_>) {
     })
     .response
     .on_hover_text("the offset table (spectrum profile): blue noise, step, or none (tile centroids)");
+    ui.horizontal(|ui| {
+        let label = ui.label("Transition");
+        egui::ComboBox::from_id_salt("transition")
+            .selected_text(s.transition.label())
+            .show_ui(ui, |ui| {
+                for (choice, name) in TransitionSetting::ALL {
+                    ui.selectable_value(&mut s.transition, choice, name);
+                }
+            })
+            .response
+            .labelled_by(label.id);
+    })
+    .response
+    .on_hover_text(
+        "how dots move between two columns of the table as the density rises: as the table was \
+         baked (per parent for blue), every parent at the same mix (blend), or each parent on \
+         its own (per parent)",
+    );
     ui.horizontal(|ui| {
         let label = ui.label("Seed");
         ui.add(egui::DragValue::new(&mut s.seed).range(0..=u64::MAX >> 11)).labelled_by(label.id);

@@ -17,7 +17,7 @@ use trihex::density::{
     Density, DensityMapping, ImageDensity, ImageLimits, Luminance, load_luminance, load_luminance_bytes,
 };
 use trihex::export::PageFit;
-use trihex::sampling::{Amount, OffsetTable, Request, Sampler, Sampling, Threshold};
+use trihex::sampling::{Amount, OffsetTable, Request, Sampler, Sampling, Threshold, Transition};
 use trihex::tiling::{LibraryKey, Rect, RuleLibrary, library};
 
 use super::settings::{AmountSetting, ExportSettings, ImageSource};
@@ -68,6 +68,8 @@ pub struct SampleSpec {
     pub mapping: DensityMapping,
     /// Offset table name or path (`lut_args::resolve`).
     pub table: String,
+    /// The transition between the table's columns (None: the table's own).
+    pub transition: Option<Transition>,
     /// Root seed.
     pub seed: u64,
     /// Dots wanted over the whole image.
@@ -100,6 +102,8 @@ pub struct Stipples {
     pub source: ImageSource,
     /// The offset table's name.
     pub table: String,
+    /// The transition between its columns the sampling used (the spec's, else the table's).
+    pub transition: Transition,
     /// The sampling (positions in domain units, levels, ranks, the summary).
     pub sampling: Arc<Sampling>,
     /// The positions alone (domain units), shared with the spectrum panel.
@@ -213,7 +217,7 @@ impl Pipeline {
             amount,
             region,
             threshold: Threshold::default(),
-            transition: None,
+            transition: Some(spec.transition.unwrap_or_else(|| table.transition())),
             seed: spec.seed,
             max_level: spec.max_level,
         };
@@ -241,6 +245,7 @@ impl Pipeline {
         Ok(Stipples {
             source: spec.source.clone(),
             table: spec.table.clone(),
+            transition: request.transition.unwrap_or_default(),
             sampling: Arc::new(sampling),
             points,
             reference,

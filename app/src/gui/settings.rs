@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use trihex::density::{DensityMapping, Luminance};
 use trihex::export::Page;
 use trihex::points::Domain;
+use trihex::sampling::Transition;
 
 use crate::cli::stipple::{Orientation, orient};
 
@@ -149,6 +150,42 @@ pub enum PageOrientation {
     Landscape,
 }
 
+/// How dots move between two columns of the offset table (`trihex sample --transition`):
+/// the table's own (the flag left out) or one of the two rules.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TransitionSetting {
+    /// The one the table was baked for ([`trihex::sampling::OffsetTable::transition`]).
+    #[default]
+    Table,
+    /// Every parent at the same mix of its two columns.
+    Blend,
+    /// Each parent passes from one column to the next on its own.
+    PerParent,
+}
+
+impl TransitionSetting {
+    /// Every choice with its label, in the order the window lists them.
+    pub const ALL: [(TransitionSetting, &'static str); 3] = [
+        (TransitionSetting::Table, "as baked"),
+        (TransitionSetting::Blend, "blend"),
+        (TransitionSetting::PerParent, "per parent"),
+    ];
+
+    /// The sampler's [`trihex::sampling::Request::transition`] (None: the table's).
+    pub fn transition(self) -> Option<Transition> {
+        match self {
+            TransitionSetting::Table => None,
+            TransitionSetting::Blend => Some(Transition::Blend),
+            TransitionSetting::PerParent => Some(Transition::PerParent),
+        }
+    }
+
+    /// The label of this choice.
+    pub fn label(self) -> &'static str {
+        TransitionSetting::ALL.iter().find(|(t, _)| *t == self).map_or("", |(_, l)| l)
+    }
+}
+
 /// The export dialog's choices (the same as `trihex stipple`'s flags).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -242,6 +279,8 @@ pub struct Settings {
     pub amount: AmountSetting,
     /// The offset table's name (`lut_args::choices`) or a `.thl` path.
     pub table: String,
+    /// How dots move between two columns of the table as the density rises.
+    pub transition: TransitionSetting,
     /// The root seed.
     pub seed: u64,
     /// Dot look.
@@ -277,6 +316,7 @@ impl Default for Settings {
             mapping: default_mapping(),
             amount: AmountSetting::Count(30_000),
             table: crate::cli::lut_args::default_name().to_string(),
+            transition: TransitionSetting::Table,
             seed: 1,
             dots: DotSettings::default(),
             overlays: OverlaySettings::default(),

@@ -10,7 +10,7 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT, Queryable};
 
 use super::app::TrihexApp;
-use super::settings::{AmountSetting, ImageSource, Settings};
+use super::settings::{AmountSetting, ImageSource, Settings, TransitionSetting};
 use crate::views::testing::wait_for_label;
 
 /// Longest wait for the worker (debug builds sample slowly).
@@ -239,6 +239,28 @@ fn the_level_limit_caps_the_dots_levels() {
     h.get_by_label("Level limit").click();
     h.step();
     assert_eq!(h.state().settings.max_level, None, "unchecked: no limit");
+}
+
+/// The Transition choice reaches the sampler: with `blue`, "as baked" (the default) puts the
+/// dots where "per parent" does, since the table's metadata names it, and "blend" elsewhere
+/// (the control: most of the cat's dots sit between two columns).
+#[test]
+fn the_transition_choice_moves_the_dots_between_columns() {
+    let mut h = harness(quick());
+    ready(&mut h);
+    assert_eq!(h.state().settings.transition, TransitionSetting::Table);
+    let _ = h.get_by_label("Transition");
+    let baked = h.state().shown_points();
+    for (choice, same) in [(TransitionSetting::Blend, false), (TransitionSetting::PerParent, true)] {
+        let g0 = h.state().points_generation();
+        h.state_mut().settings.transition = choice;
+        wait_until(&mut h, "the resampled dots", |a| a.points_generation() > g0 && !a.is_busy());
+        let points = h.state().shown_points();
+        // It moves dots, it does not emit them (a few cross the image's edge).
+        let ratio = points.len() as f64 / baked.len() as f64;
+        assert!((ratio - 1.0).abs() < 0.01, "{choice:?}: {} dots against {}", points.len(), baked.len());
+        assert_eq!(points == baked, same, "{choice:?}");
+    }
 }
 
 #[test]
