@@ -27,15 +27,23 @@ pub fn shared_dir() -> PathBuf {
 pub fn trihex_bin() -> &'static Path {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
     BIN.get_or_init(|| {
+        // Test binaries live in target/<profile dir>/deps; the binary one level up. The build
+        // names the tests' own profile (the dev profile's folder is `debug`), so a release
+        // test run does not use a stale release binary.
+        let exe = std::env::current_exe().expect("test executable path");
+        let dir = exe.parent().and_then(Path::parent).expect("target/<profile>").to_path_buf();
+        let mut args = vec!["build", "--quiet", "--workspace", "--bins", "--tests"];
+        let profile = dir.file_name().and_then(|n| n.to_str()).filter(|&n| n != "debug");
+        if let Some(name) = profile {
+            args.extend(["--profile", name]);
+        }
         let status = Command::new(env!("CARGO"))
-            .args(["build", "--quiet", "--workspace", "--bins", "--tests"])
+            .args(&args)
             .current_dir(workspace_root())
             .status()
             .expect("cargo can be started");
         assert!(status.success(), "building the trihex binary failed");
-        // Test binaries live in target/<profile>/deps; the binary one level up.
-        let exe = std::env::current_exe().expect("test executable path");
-        let bin = exe.parent().and_then(Path::parent).expect("target/<profile>").join("trihex");
+        let bin = dir.join("trihex");
         assert!(bin.exists(), "{} was not built", bin.display());
         bin
     })
