@@ -336,19 +336,31 @@ impl OffsetTable for OffsetLut {
     }
 
     /// [`crate::sampling::interpolated_offset`] of every rank in `out`, from one row (found
-    /// once): two runs of adjacent entries, one per column.
+    /// once): two runs of adjacent entries, one per column, or one at a whole column (where
+    /// per-parent passages put nearly every parent).
     #[inline]
     fn offsets_at(&self, parent: ParentKey, column: f64, out: &mut [DVec2]) {
         let row = self.design.row(parent, self.lambda);
         let lo = self.lower_column(column);
         let frac = column - lo as f64;
-        let done = if self.reads_stored(lo, frac) { out.len().min(lo + 1) } else { 0 };
-        if done > 0 {
+        let done = if self.reads_stored(lo, frac) {
+            let done = out.len().min(lo + 1);
             let pair = self.stored_pair(self.stored_row(row), row, lo);
             for (rank, o) in out[..done].iter_mut().enumerate() {
                 *o = pair.offset(rank, frac);
             }
-        }
+            done
+        } else if frac == 0.0 {
+            // A whole column: the ranks below it read it alone (`between_columns`' `at(lo)`).
+            let done = out.len().min(lo);
+            let run = self.run(row, lo);
+            for (rank, o) in out[..done].iter_mut().enumerate() {
+                *o = run.offset(rank);
+            }
+            done
+        } else {
+            0
+        };
         if done < out.len() {
             // The columns the remaining ranks read, found once.
             let pair = self.column_pair(row, lo);
@@ -373,6 +385,12 @@ impl OffsetTable for OffsetLut {
                 // Read straight from the row: building a StoredPair per child, or keeping the
                 // last child's, measured slower.
                 *o = self.stored_between(stored, row, lo, j, frac);
+                continue;
+            }
+            if j < lo && frac == 0.0 && lo < self.lambda {
+                // A whole stored column: its own entry (`Run::offset`'s operations).
+                let a = from_fixed(stored[entry(lo, j)], self.quantum[lo]);
+                *o = if lo == 1 { a + self.anchor[row] } else { a };
                 continue;
             }
             let runs = match pair {

@@ -515,10 +515,12 @@ fn batched_offsets_equal_the_interpolated_ones_bit_for_bit() {
     let bits = |v: DVec2| (v.x.to_bits(), v.y.to_bits());
     let mut differs = 0;
     for (i, &parent) in parents.iter().enumerate() {
-        // Children each at its own column: runs of one floor, then jumps (offsets_each).
+        // Children each at its own column: runs of one floor, then jumps (offsets_each); every
+        // other parent's children at whole columns (as per-parent passages put them).
         let children: Vec<(u32, f64)> = (0..lambda as u32)
             .map(|j| {
-                (j, (1.0 + ((j as usize * 7 + i) % 23) as f64 * 0.37 + j as f64 * 0.5).min(lambda as f64))
+                let c = (1.0 + ((j as usize * 7 + i) % 23) as f64 * 0.37 + j as f64 * 0.5).min(lambda as f64);
+                (j, if i % 2 == 1 { c.ceil() } else { c })
             })
             .filter(|&(j, c)| f64::from(j) < c.ceil())
             .collect();
