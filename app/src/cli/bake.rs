@@ -135,8 +135,10 @@ pub struct Args {
     /// The sampler's --transition the table is baked for (recorded in its metadata): with
     /// --between, the fractional ranges are optimized as that transition samples them;
     /// `per-parent` also leaves out the halfway lattice guard, which models the blend.
-    #[arg(long, value_enum, default_value_t = super::lut_args::TransitionArg::Blend)]
-    transition: super::lut_args::TransitionArg,
+    /// Default: with --from, the table's own (so a re-bake of some columns of `blue` stays
+    /// baked, and recorded, for per-parent passages); otherwise `blend`.
+    #[arg(long, value_enum)]
+    transition: Option<super::lut_args::TransitionArg>,
     /// `--target gbn` only: the Gaussian kernel width σ in mean point spacings (σ·√N), each
     /// in [0.1, 2]: `S` for every column, or knots `C:S,C:S,…` (increasing columns,
     /// interpolated linearly, held beyond the ends), e.g. `1:0.5,9:0.55,36:0.65`. Default 0.7,
@@ -210,13 +212,17 @@ pub fn run(args: &Args) -> Result<()> {
     params.between = args.between;
     params.between_weight = args.between_weight;
     params.warm_start = args.warm_start;
-    params.transition = args.transition.transition();
     let lib = args.tiling.library()?;
     let base = match (&args.from, &args.columns) {
         (Some(path), Some(list)) => {
             Some(Base::read(path, list, lib, &target, key.is_some().then_some(design))?)
         }
         _ => None,
+    };
+    params.transition = match (args.transition, &base) {
+        (Some(flag), _) => flag.transition(),
+        (None, Some(b)) => b.table.meta().transition(),
+        (None, None) => trihex::sampling::Transition::Blend,
     };
     let design = base.as_ref().map_or(design, |b| b.table.design());
     let objective = objective(&target, args.gbn_sigma.as_deref(), "--gbn-sigma")?;

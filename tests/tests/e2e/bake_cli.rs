@@ -141,6 +141,30 @@ fn the_gbn_kernel_width_is_the_bakes_and_recorded() {
     assert!(optimizer("knots.thl").contains("sigma_factor=1:0.6,36:0.7 "), "{}", optimizer("knots.thl"));
 }
 
+/// `bake --transition` is recorded in the table's metadata, and a `--from` re-bake without the
+/// flag keeps its base's: over a per-parent table the re-baked file says per-parent (so
+/// `sample` keeps taking it), unless `--transition blend` is given (the control); a bake
+/// without `--from` or flag is blended.
+#[test]
+fn a_rebake_keeps_its_bases_transition_unless_told() {
+    use trihex::lut::read_lut;
+    use trihex::sampling::Transition;
+    let lib = trihex::tiling::library(trihex::tiling::LibraryKey::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name);
+    let from = path("pp.thl");
+    let from = from.to_str().unwrap();
+    ok(&bake("gbn", &path("pp.thl"), &["--transition", "per-parent"]), "per-parent bake");
+    ok(&bake("gbn", &path("plain.thl"), &[]), "plain bake");
+    ok(&bake("gbn", &path("kept.thl"), &["--from", from, "--columns", "3"]), "re-bake");
+    ok(&bake("gbn", &path("told.thl"), &["--from", from, "--columns", "3", "--transition", "blend"]), "told");
+    let transition = |name: &str| read_lut(&path(name), lib).unwrap().meta().transition();
+    assert_eq!(transition("pp.thl"), Transition::PerParent);
+    assert_eq!(transition("plain.thl"), Transition::Blend);
+    assert_eq!(transition("kept.thl"), Transition::PerParent, "the base's transition");
+    assert_eq!(transition("told.thl"), Transition::Blend, "the flag wins");
+}
+
 /// `--from T --columns L` re-bakes the listed columns of T and keeps the others: over a
 /// table of seed 2, re-baking columns 1, 5–6 and 30 with seed 1 gives seed 1's whole bake
 /// there and seed 2's table elsewhere (control: the two whole bakes differ in every column).
