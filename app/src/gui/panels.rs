@@ -238,9 +238,9 @@ fn sampling_section(ui: &mut egui::Ui, s: &mut Settings, info: &Info<'_>) {
     })
     .response
     .on_hover_text(
-        "how dots move between two columns of the table as the density rises: as the table was \
-         baked (per parent for blue), every parent at the same mix (blend), or each parent on \
-         its own (per parent)",
+        "how a parent's samples pass between two columns of the table as the density rises: \
+         the table's own rule (per parent for blue), every parent at the same mix (blend), or \
+         each parent on its own (per parent)",
     );
     ui.horizontal(|ui| {
         let label = ui.label("Seed");

@@ -166,7 +166,7 @@ pub enum TransitionSetting {
 impl TransitionSetting {
     /// Every choice with its label, in the order the window lists them.
     pub const ALL: [(TransitionSetting, &'static str); 3] = [
-        (TransitionSetting::Table, "as baked"),
+        (TransitionSetting::Table, "the table's"),
         (TransitionSetting::Blend, "blend"),
         (TransitionSetting::PerParent, "per parent"),
     ];

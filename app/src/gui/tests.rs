@@ -241,7 +241,7 @@ fn the_level_limit_caps_the_dots_levels() {
     assert_eq!(h.state().settings.max_level, None, "unchecked: no limit");
 }
 
-/// The Transition choice reaches the sampler: with `blue`, "as baked" (the default) puts the
+/// The Transition choice reaches the sampler: with `blue`, "the table's" (the default) puts the
 /// dots where "per parent" does, since the table's metadata names it, and "blend" elsewhere
 /// (the control: most of the cat's dots sit between two columns).
 #[test]
