@@ -124,7 +124,10 @@ fn peaks_on_hex_lattices() {
     let n = points.len() as f64;
     let min: f64 = env_or("MIN", 0.03);
     let peaks = crate::spectrum::peaks_above(&[&points], min, crate::spectrum::PEAK_K_LO, 3.0 * n.sqrt());
-    for p in peaks.iter().take(20) {
+    // FMIN/FMAX: only the peaks in that band of f/√N (e.g. one annulus's).
+    let (f_min, f_max): (f64, f64) = (env_or("FMIN", 0.0), env_or("FMAX", 3.0));
+    let in_band = |p: &&crate::spectrum::PeakAmplitude| (f_min..=f_max).contains(&p.at_f_over_sqrt_n);
+    for p in peaks.iter().filter(in_band).take(20) {
         let coords: Vec<String> =
             bases.iter().map(|[a1, a2]| format!("({:8.3},{:8.3})", p.k.dot(*a1), p.k.dot(*a2))).collect();
         eprintln!("{:.4} at {:.3}·√N: {}", p.amplitude, p.at_f_over_sqrt_n, coords.join(" "));
