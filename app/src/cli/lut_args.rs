@@ -18,7 +18,7 @@ use trihex::tiling::RuleLibrary;
 
 /// `--transition`: how a parent's samples move between two columns of the table as the
 /// density rises (`trihex::sampling::Transition`). Without the flag a run takes the table's
-/// own ([`transition`]).
+/// own (`trihex::sampling::Request::transition_with`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum TransitionArg {
     /// Every parent at the same mix of its two columns (the authors' rule).
@@ -36,13 +36,6 @@ impl TransitionArg {
             TransitionArg::PerParent => Transition::PerParent,
         }
     }
-}
-
-/// The transition a run uses: `flag`'s if given, else the one `table` was baked for
-/// ([`OffsetTable::transition`]: per-parent for the shipped `blue`, blend for `step`, `none`
-/// and tables baked without `bake --transition`).
-pub fn transition(flag: Option<TransitionArg>, table: &dyn OffsetTable) -> Transition {
-    flag.map_or_else(|| table.transition(), TransitionArg::transition)
 }
 
 /// The `--lut` value that selects no table.

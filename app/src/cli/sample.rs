@@ -139,7 +139,7 @@ pub fn run(args: &Args) -> Result<()> {
         amount: Amount::Count(args.count),
         region: window,
         threshold: args.threshold.threshold(),
-        transition: Some(lut_args::transition(args.transition, offsets.as_ref())),
+        transition: args.transition.map(lut_args::TransitionArg::transition),
         seed: args.seed,
         max_level: args.max_level,
     };

@@ -19,7 +19,7 @@ use trihex::export::{
     DotStyle, DotTag, Page, PageFit, PngOptions, SvgOptions, write_dots_csv, write_png, write_svg,
 };
 use trihex::points::Domain;
-use trihex::sampling::{Amount, Request, Sampler, Sampling, Threshold};
+use trihex::sampling::{Amount, OffsetTable, Request, Sampler, Sampling, Threshold};
 
 use self::dot_size::DotSize;
 use super::density_args::{MappingArgs, load_image};
@@ -226,7 +226,7 @@ pub fn run(args: &Args) -> Result<()> {
         amount: Amount::Count(args.count),
         region: None,
         threshold: Threshold::default(),
-        transition: Some(lut_args::transition(args.transition, offsets.as_ref())),
+        transition: args.transition.map(lut_args::TransitionArg::transition),
         seed: args.seed,
         max_level: args.max_level,
     };
@@ -245,7 +245,8 @@ pub fn run(args: &Args) -> Result<()> {
 
     // 3. The files.
     let style = if args.plotter { DotStyle::Plotter { sides: PLOTTER_SIDES } } else { DotStyle::Circle };
-    let metadata = metadata(args, &lut, &source, &mapping, &sampling, &request, &page, &size_text)?;
+    let metadata =
+        metadata(args, (&lut, offsets.as_ref()), &source, &mapping, &sampling, &request, &page, &size_text)?;
     let borders = match args.tile_borders {
         Some(k) => Some(
             borders::border_layer(lib, args.seed, k, domain)
@@ -314,7 +315,7 @@ pub fn run(args: &Args) -> Result<()> {
 #[allow(clippy::too_many_arguments)]
 fn metadata(
     args: &Args,
-    lut: &str,
+    (lut, offsets): (&str, &dyn OffsetTable),
     source: &Source,
     mapping: &DensityMapping,
     sampling: &Sampling,
@@ -353,7 +354,7 @@ fn metadata(
         ),
         ("table", lut_args::describe(lut)),
         ("threshold", format!("{:?}", request.threshold)),
-        ("transition", format!("{:?}", request.transition.unwrap_or_default())),
+        ("transition", format!("{:?}", request.transition_with(offsets))),
         ("dot radius", size_text.to_string()),
         (
             "page",

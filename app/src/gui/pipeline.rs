@@ -217,7 +217,7 @@ impl Pipeline {
             amount,
             region,
             threshold: Threshold::default(),
-            transition: Some(spec.transition.unwrap_or_else(|| table.transition())),
+            transition: spec.transition,
             seed: spec.seed,
             max_level: spec.max_level,
         };
@@ -245,7 +245,7 @@ impl Pipeline {
         Ok(Stipples {
             source: spec.source.clone(),
             table: spec.table.clone(),
-            transition: request.transition.unwrap_or_default(),
+            transition: request.transition_with(&*table),
             sampling: Arc::new(sampling),
             points,
             reference,

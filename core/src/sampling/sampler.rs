@@ -153,6 +153,12 @@ impl Request {
             max_level: None,
         }
     }
+
+    /// The transition a sampling of this request through `offsets` uses: the request's, else
+    /// the table's own ([`OffsetTable::transition`]).
+    pub fn transition_with<O: OffsetTable + ?Sized>(&self, offsets: &O) -> Transition {
+        self.transition.unwrap_or_else(|| offsets.transition())
+    }
 }
 
 /// One sample. 24 bytes.
@@ -554,7 +560,7 @@ impl<'a> Sampler<'a> {
             offsets,
             region,
             threshold: request.threshold,
-            transition: request.transition.unwrap_or_else(|| offsets.transition()),
+            transition: request.transition_with(offsets),
             norm,
             scale,
             max_offset,
