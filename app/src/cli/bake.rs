@@ -132,13 +132,6 @@ pub struct Args {
     /// between them needs. Columns then depend on the ones below (see README).
     #[arg(long)]
     warm_start: bool,
-    /// Start each re-baked column's entries at a pseudo-random place (from --seed) within F of
-    /// its mean spacings of the children's centroids, instead of at them: the centroids lie
-    /// on the child-level hex lattice, and a descent started there keeps more of its order
-    /// than the GBN optimizer's from white noise (a taller, narrower radial peak). In [0, 0.9];
-    /// default 0.
-    #[arg(long, value_name = "F", default_value_t = 0.0)]
-    start_jitter: f64,
     /// The sampler's --transition the table is baked for (recorded in its metadata): with
     /// --between, the fractional ranges are optimized as that transition samples them;
     /// `per-parent` also leaves out the halfway lattice guard, which models the blend.
@@ -219,7 +212,6 @@ pub fn run(args: &Args) -> Result<()> {
     params.between = args.between;
     params.between_weight = args.between_weight;
     params.warm_start = args.warm_start;
-    params.start_jitter = args.start_jitter;
     let lib = args.tiling.library()?;
     let base = match (&args.from, &args.columns) {
         (Some(path), Some(list)) => {

@@ -23,8 +23,7 @@ use super::key::KeyDesign;
 use super::lattice_guard::{Class, ClassWeights, LatticeGuard, WatchedLattice, classify};
 use super::peaks::{PeakGuard, TARGET_POWER};
 use super::table::{
-    LutMeta, MAX_STEPS, OffsetLut, STEPS_PER_SPACING, TableError, column1_starts, entries_per_row, entry,
-    quantum,
+    LutMeta, MAX_STEPS, OffsetLut, TableError, column1_starts, entries_per_row, entry, quantum,
 };
 use super::window::Window;
 use crate::DVec2;
@@ -189,12 +188,6 @@ pub struct BakeParams {
     /// columns keeps more of each one's cancellation. Columns then depend on the ones below,
     /// as with the lattice guard.
     pub warm_start: bool,
-    /// Start a fresh column's entries at a pseudo-random place within this many of its mean
-    /// spacings (uniform in a disc around the reference place; 0, the default: at the
-    /// reference place, the child's centroid). The references of a parent's children lie on
-    /// the child-level hex lattice, and a descent started there keeps more of its order than
-    /// the GBN optimizer's from white noise. In [0, 0.9]; deterministic in `seed`.
-    pub start_jitter: f64,
     /// The sampler's [`Transition`] the fractional ranges of `between` are optimized for (and
     /// the table is meant to be sampled with): [`Transition::Blend`] puts every parent at the
     /// same mix of the two columns, [`Transition::PerParent`] each parent wholly in one
@@ -225,7 +218,6 @@ impl BakeParams {
             between: 0,
             between_weight: 1.0,
             warm_start: false,
-            start_jitter: 0.0,
             transition: Transition::Blend,
             seed,
         }
@@ -278,9 +270,6 @@ impl BakeParams {
         }
         if self.warm_start {
             line.push_str(" warm_start=1");
-        }
-        if self.start_jitter > 0.0 {
-            line.push_str(&format!(" start_jitter={}", self.start_jitter));
         }
         if self.transition == Transition::PerParent {
             line.push_str(" transition=per-parent");
@@ -468,8 +457,7 @@ fn bake_over(
 ) -> Result<Vec<DVec2>, BakeError> {
     // Before `with_columns` indexes rows by column.
     check_columns(columns, library.subdivision().lambda() as usize)?;
-    let mut start = initial_offsets(library, KeyDesign::Shape);
-    jitter_starts(library, &mut start, params);
+    let start = initial_offsets(library, KeyDesign::Shape);
     if design == KeyDesign::Shape {
         let start = with_columns(library, base, &start, columns);
         return bake_columns(library, design, objective, params, columns, start, cancel, &mut progress);
@@ -696,33 +684,6 @@ pub fn initial_offsets(library: &RuleLibrary, design: KeyDesign) -> Vec<DVec2> {
     table
 }
 
-/// Moves every entry of `table` (a [`KeyDesign::Shape`] start) by
-/// [`BakeParams::start_jitter`] of its column's mean spacing at most, uniformly in a disc,
-/// from a generator seeded by the bake's seed, the row and the entry (so a re-bake of some
-/// columns starts them where a whole bake does).
-fn jitter_starts(library: &RuleLibrary, table: &mut [DVec2], params: &BakeParams) {
-    if params.start_jitter <= 0.0 {
-        return;
-    }
-    let lambda = library.subdivision().lambda() as usize;
-    let per_row = entries_per_row(lambda);
-    for (row, entries) in table.chunks_mut(per_row).enumerate() {
-        for column in 1..lambda {
-            let radius = params.start_jitter * STEPS_PER_SPACING * quantum(library, column);
-            for rank in 0..column {
-                let e = entry(column, rank);
-                let key = crate::seed::splitmix64(
-                    params.seed ^ crate::seed::splitmix64((row * per_row + e) as u64),
-                );
-                let unit = |bits: u64| (bits >> 11) as f64 / (1u64 << 53) as f64;
-                let (a, b) = (unit(key), unit(crate::seed::splitmix64(key)));
-                let (sin, cos) = (std::f64::consts::TAU * a).sin_cos();
-                entries[e] += DVec2::new(cos, sin) * (radius * b.sqrt());
-            }
-        }
-    }
-}
-
 /// Refuses parameters out of range ([`BakeError::Parameter`] names the first one); every
 /// bake starts with it, and a caller that bakes on another thread can run it first.
 pub fn check_params(params: &BakeParams, objective: &Objective) -> Result<(), BakeError> {
@@ -744,9 +705,6 @@ pub fn check_params(params: &BakeParams, objective: &Objective) -> Result<(), Ba
     }
     if params.lattice_generations > MAX_LATTICE_GENERATIONS {
         return bad("lattice_generations", f64::from(params.lattice_generations), "0 to 3");
-    }
-    if !(params.start_jitter.is_finite() && (0.0..=0.9).contains(&params.start_jitter)) {
-        return bad("start_jitter", params.start_jitter, "in [0, 0.9] spacings");
     }
     if params.between > MAX_BETWEEN {
         return bad("between", f64::from(params.between), "0 to 7");

@@ -356,58 +356,6 @@ fn a_rebake_replaces_its_columns_and_keeps_the_others() {
     }
 }
 
-/// Jittered starts: each entry within its radius of its reference place, spread over the
-/// disc (mean distance ⅔ of the radius), the same for the same seed, and a re-bake of some
-/// columns starts them where a whole bake does. Control: jitter 0 is the reference table.
-#[test]
-fn jittered_starts_stay_within_their_disc_and_rebakes_start_where_bakes_do() {
-    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
-    let no = AtomicBool::new(false);
-    let run =
-        |p: &BakeParams| bake(lib(), KeyDesign::Shape, &objective, p, tiny_meta(), &no, |_| {}).unwrap();
-    let radius = 0.4;
-    let still = BakeParams { iterations: 0, start_jitter: radius, ..tiny_params() };
-    let (jittered, plain) =
-        (run(&still).offsets(), run(&BakeParams { start_jitter: 0.0, ..still }).offsets());
-    let reference = initial_offsets(lib(), KeyDesign::Shape);
-    let per_row = super::table::entries_per_row(37);
-    let quantum_err = |c| super::table::quantum(lib(), c);
-    let mut distances = Vec::new();
-    for row in 0..reference.len() / per_row {
-        for c in 1..37 {
-            let spacing = super::table::STEPS_PER_SPACING * super::table::quantum(lib(), c);
-            for i in 0..c {
-                let e = row * per_row + super::table::entry(c, i);
-                assert!(
-                    (plain[e] - reference[e]).length() <= quantum_err(c),
-                    "control: row {row} column {c}"
-                );
-                let d = (jittered[e] - reference[e]).length();
-                assert!(d <= radius * spacing + quantum_err(c), "row {row} column {c} rank {i}: {d}");
-                distances.push(d / spacing);
-            }
-        }
-    }
-    let mean = distances.iter().sum::<f64>() / distances.len() as f64;
-    assert!((mean - 2.0 / 3.0 * radius).abs() < 0.01, "mean distance {mean} spacings");
-    assert_eq!(run(&still).offsets(), jittered, "the same seed, the same starts");
-    assert_ne!(run(&BakeParams { seed: 6, ..still }).offsets(), jittered, "another seed, other starts");
-    assert!(still.describe().ends_with(" start_jitter=0.4") && !tiny_params().describe().contains("jitter"));
-
-    let moving = BakeParams { start_jitter: radius, ..tiny_params() };
-    let whole = run(&moving).offsets();
-    let rebaked = rebake(lib(), tiny_table(), &[2, 20], &objective, &moving, tiny_meta(), &no, |_| {})
-        .unwrap()
-        .offsets();
-    for row in 0..reference.len() / per_row {
-        for c in [2, 20] {
-            let e = |i| row * per_row + super::table::entry(c, i);
-            assert!((0..c).all(|i| rebaked[e(i)] == whole[e(i)]), "row {row} column {c}");
-        }
-    }
-    assert_ne!(whole, tiny_table().offsets(), "control: the jitter changes the bake");
-}
-
 #[test]
 fn offsets_round_trip_within_the_quantum_and_out_of_range_is_refused() {
     let lut = tiny_table();
@@ -500,9 +448,6 @@ fn bad_parameters_are_refused() {
         BakeParams { lattice_generations: 2, lattice_step: 1.5, ..tiny_params() },
         BakeParams { lattice_generations: 2, lattice_step: f64::NAN, ..tiny_params() },
         BakeParams { between: 8, ..tiny_params() },
-        BakeParams { start_jitter: -0.1, ..tiny_params() },
-        BakeParams { start_jitter: 0.95, ..tiny_params() },
-        BakeParams { start_jitter: f64::NAN, ..tiny_params() },
         BakeParams { between: 1, between_weight: f64::NAN, ..tiny_params() },
         BakeParams { between: 1, between_weight: 0.0, ..tiny_params() },
     ] {
