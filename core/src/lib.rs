@@ -40,6 +40,7 @@ pub mod sampling;
 pub mod seed;
 pub mod spectrum;
 pub mod tiling;
+pub mod torus;
 
 /// A 2D point or vector in f64 domain units (the unit of the domain it lives in).
 pub use glam::DVec2;

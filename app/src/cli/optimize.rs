@@ -58,8 +58,12 @@ pub struct Args {
     /// 200); 0 writes the starting white noise (the control).
     #[arg(long, value_name = "K")]
     iterations: Option<usize>,
+    /// `gbn` only: the Gaussian kernel width σ in mean point spacings (σ·√N), in [0.1, 2].
+    /// Default 0.7; wider kernels order the points more (a taller radial peak).
+    #[arg(long, value_name = "SIGMA")]
+    gbn_sigma: Option<f64>,
     /// Print the summary as one JSON object (keys file, points, optimizer, target, iterations,
-    /// seed, seconds) instead of one line.
+    /// seed, seconds, and sigma for gbn) instead of one line.
     #[arg(long)]
     json: bool,
 }
@@ -139,13 +143,21 @@ pub fn run(args: &Args) -> Result<()> {
     if iterations > MAX_ITERATIONS {
         bail!("--iterations {iterations}: at most {MAX_ITERATIONS}");
     }
+    let sigma_factor = match (&job, args.gbn_sigma) {
+        (_, None) => GbnParams::default().sigma_factor,
+        (Job::Gbn, Some(s)) if (0.1..=2.0).contains(&s) => s,
+        (Job::Gbn, Some(s)) => bail!("--gbn-sigma {s}: must be in [0.1, 2] mean spacings"),
+        (_, Some(_)) => bail!("--gbn-sigma is for the gbn optimizer only (target {})", args.target),
+    };
     let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
 
     // 2. The optimization, from white noise.
     let n = args.count;
     let start = Instant::now();
     let points: Vec<DVec2> = match &job {
-        Job::Gbn => gbn_points(n, args.seed, &GbnParams { iterations, ..GbnParams::default() })?,
+        Job::Gbn => {
+            gbn_points(n, args.seed, &GbnParams { iterations, sigma_factor, ..GbnParams::default() })?
+        }
         Job::Lloyd => lloyd(&white_noise(n, args.seed), &LloydParams { iterations })?,
         Job::Match(target) => {
             let defaults = PcfParams::default();
@@ -160,7 +172,7 @@ pub fn run(args: &Args) -> Result<()> {
 
     // 3. The file, only now.
     outputs.write("-o", |p| write_xy(p, &points))?;
-    let summary = serde_json::json!({
+    let mut summary = serde_json::json!({
         "file": args.output.display().to_string(),
         "points": points.len(),
         "optimizer": job.optimizer(),
@@ -169,6 +181,9 @@ pub fn run(args: &Args) -> Result<()> {
         "seed": args.seed,
         "seconds": (seconds * 1e3).round() / 1e3,
     });
+    if matches!(job, Job::Gbn) {
+        summary["sigma"] = serde_json::json!(sigma_factor);
+    }
     if args.json {
         print_object(&summary, true);
     } else {

@@ -10,6 +10,7 @@ use rand_pcg::Pcg64Mcg;
 
 use crate::DVec2;
 use crate::spectrum::d_max;
+use crate::torus::torus_dist2;
 
 /// Invalid parameters of a uniform sampler (the offending value is carried).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -35,14 +36,6 @@ pub enum UniformError {
 
 /// Largest number of points [`rotated_square_lattice`] agrees to generate (memory guard).
 pub const MAX_LATTICE_POINTS: usize = 1 << 26;
-
-/// Squared toroidal (minimum-image) distance of two points of [0, 1)².
-fn torus_dist2(a: DVec2, b: DVec2) -> f64 {
-    let dx = (a.x - b.x).abs();
-    let dy = (a.y - b.y).abs();
-    let (dx, dy) = (dx.min(1.0 - dx), dy.min(1.0 - dy));
-    dx * dx + dy * dy
-}
 
 fn rng(seed: u64) -> Pcg64Mcg {
     Pcg64Mcg::seed_from_u64(seed)

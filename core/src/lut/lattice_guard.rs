@@ -65,9 +65,9 @@ use super::peaks::DAMPING;
 #[cfg(test)]
 use super::peaks::TARGET_POWER;
 use crate::DVec2;
-use crate::optimize::torus_grid::{wrap_point, wrap_unit};
 use crate::spectrum::nufft::{nufft_half_into, nufft_type2_half};
 use crate::spectrum::{C64, half_index};
+use crate::torus::{wrap_point, wrap_unit};
 
 /// Resolution of the lattice coordinates (mod 1) that decide whether two points are congruent:
 /// 2⁻³⁰ ≈ 10⁻⁹, far above the rounding of the coordinates (≈ 10⁻¹³) and far below any real

@@ -89,33 +89,40 @@ fn measure_bake() {
         min_points: if design == KeyDesign::Shape { params.min_points } else { 0 },
         ..params
     };
-    let mut table = bake_columns(
-        lib,
-        KeyDesign::Shape,
-        &objective,
-        &shape_params,
-        &columns,
-        initial_offsets(lib, KeyDesign::Shape),
-        &cancel,
-        |_| {},
-    )
-    .unwrap();
-    eprintln!("bake shape {shape_params:?}: {:.1} s", t.elapsed().as_secs_f64());
-    if design != KeyDesign::Shape {
-        let t = std::time::Instant::now();
-        table = bake_columns(
+    let loaded = std::env::var("LOAD").ok().map(|path| read_lut(std::path::Path::new(&path), lib).unwrap());
+    let design = loaded.as_ref().map_or(design, OffsetLut::design);
+    let mut table = if let Some(lut) = &loaded {
+        lut.offsets()
+    } else {
+        let mut table = bake_columns(
             lib,
-            design,
+            KeyDesign::Shape,
             &objective,
-            &params,
+            &shape_params,
             &columns,
-            refine_offsets(lib, design, &table),
+            initial_offsets(lib, KeyDesign::Shape),
             &cancel,
             |_| {},
         )
         .unwrap();
-        eprintln!("bake {design:?} {params:?}: {:.1} s", t.elapsed().as_secs_f64());
-    }
+        eprintln!("bake shape {shape_params:?}: {:.1} s", t.elapsed().as_secs_f64());
+        if design != KeyDesign::Shape {
+            let t = std::time::Instant::now();
+            table = bake_columns(
+                lib,
+                design,
+                &objective,
+                &params,
+                &columns,
+                refine_offsets(lib, design, &table),
+                &cancel,
+                |_| {},
+            )
+            .unwrap();
+            eprintln!("bake {design:?} {params:?}: {:.1} s", t.elapsed().as_secs_f64());
+        }
+        table
+    };
     let refine: usize = env("REFINE", 0);
     if refine > 0 {
         let t = std::time::Instant::now();
@@ -127,7 +134,11 @@ fn measure_bake() {
             t.elapsed().as_secs_f64()
         );
     }
-    let lut = OffsetLut::from_offsets(lib, design, &table, LutMeta::default()).unwrap();
+    let meta = loaded.as_ref().map_or_else(LutMeta::default, |l| l.meta().clone());
+    let lut = OffsetLut::from_offsets(lib, design, &table, meta).unwrap();
+    if let Ok(out) = std::env::var("OUT") {
+        write_lut(std::path::Path::new(&out), lib, &lut).unwrap();
+    }
     let sampler = Sampler::new(lib).unwrap();
     eprintln!("gbn: p_low {:.4} peak {:.2} at {:.2}", reference.p_low, reference.peak, reference.peak_at);
     for &column in &eval_columns {

@@ -22,8 +22,9 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
 use super::error::{OptimizeError, check_distinct, check_finite};
-use super::torus_grid::{TorusGrid, wrap_point};
+use super::torus_grid::TorusGrid;
 use crate::DVec2;
+use crate::torus::wrap_point;
 
 /// The Gaussian kernel is cut off at this many σ (unit: σ).
 pub const KERNEL_CUTOFF_SIGMAS: f64 = 4.0;

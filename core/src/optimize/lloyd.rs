@@ -17,8 +17,8 @@ use spade::handles::FixedVertexHandle;
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 
 use super::error::{OptimizeError, check_distinct, check_finite};
-use super::torus_grid::wrap_point;
 use crate::DVec2;
+use crate::torus::wrap_point;
 
 /// Initial margin of periodic copies around the unit square, in mean spacings 1/√N.
 ///

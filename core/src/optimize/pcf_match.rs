@@ -37,8 +37,9 @@ use rayon::prelude::*;
 use super::error::{OptimizeError, check_finite};
 use super::hankel::checked_target_pair_correlation;
 use super::target::{Target, TargetError, interpolate};
-use super::torus_grid::{TorusGrid, wrap_point};
+use super::torus_grid::TorusGrid;
 use crate::DVec2;
+use crate::torus::wrap_point;
 
 /// Node spacing of the g estimate, in units of the mean spacing 1/√N.
 pub const BIN_WIDTH: f64 = 0.05;

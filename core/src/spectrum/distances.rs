@@ -8,27 +8,13 @@
 use rayon::prelude::*;
 
 use crate::DVec2;
+pub(crate) use crate::torus::torus_dist2;
+use crate::torus::wrap_point;
 
 /// The largest possible minimum distance of N points on the unit torus (hexagonal packing),
 /// d_max = √(2 / (√3·N)), in unit-torus units. `n` is a point count (possibly a mean, hence f64).
 pub fn d_max(n: f64) -> f64 {
     (2.0 / (3f64.sqrt() * n)).sqrt()
-}
-
-/// Wraps a coordinate into [0, 1) (`rem_euclid` can round tiny negatives up to exactly 1).
-pub(crate) fn wrap_unit(t: f64) -> f64 {
-    let w = t.rem_euclid(1.0);
-    if w >= 1.0 { 0.0 } else { w }
-}
-
-/// Squared toroidal distance between two points already wrapped into [0, 1)².
-#[inline]
-pub(crate) fn torus_dist2(a: DVec2, b: DVec2) -> f64 {
-    let mut dx = (a.x - b.x).abs();
-    let mut dy = (a.y - b.y).abs();
-    dx = dx.min(1.0 - dx);
-    dy = dy.min(1.0 - dy);
-    dx * dx + dy * dy
 }
 
 /// A uniform bucket grid of `side × side` cells over the unit torus (counting sort, no per-cell
@@ -53,7 +39,7 @@ impl TorusGrid {
     pub fn new(input: &[DVec2], side: usize) -> Self {
         let side = side.max(1);
         let cells = side * side;
-        let wrapped: Vec<DVec2> = input.iter().map(|p| DVec2::new(wrap_unit(p.x), wrap_unit(p.y))).collect();
+        let wrapped: Vec<DVec2> = input.iter().map(|p| wrap_point(*p)).collect();
         let cell_of: Vec<usize> = wrapped.iter().map(|p| Self::cell_index(side, *p)).collect();
         let mut start = vec![0usize; cells + 1];
         for &c in &cell_of {
@@ -216,7 +202,7 @@ mod tests {
 
     /// Brute-force O(N²) nearest-neighbour distances, the reference for the grid search.
     fn brute_nn(points: &[DVec2]) -> Vec<f64> {
-        let w: Vec<DVec2> = points.iter().map(|p| DVec2::new(wrap_unit(p.x), wrap_unit(p.y))).collect();
+        let w: Vec<DVec2> = points.iter().map(|p| wrap_point(*p)).collect();
         (0..w.len())
             .map(|i| {
                 (0..w.len())

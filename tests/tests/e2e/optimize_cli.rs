@@ -89,6 +89,37 @@ fn lloyd_spreads_the_points_far_beyond_white_noise() {
     assert!(delta >= 0.5 && white <= 0.1, "δ_min: lloyd {delta}, white noise {white}");
 }
 
+/// `--gbn-sigma`: a narrower kernel orders the points more (measured at N = 4096, 10 sets:
+/// radial peak 5.35 at σ 0.6, 3.82 at the default 0.7, 2.68 at 0.8); the default and 0.7 give
+/// the same bytes, and the JSON names σ.
+#[test]
+fn the_gbn_kernel_width_sets_the_peak() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name);
+    let peak = |sigma: &str| {
+        let out = path(&format!("s{sigma}.csv"));
+        optimize("gbn", &out, &["--gbn-sigma", sigma]);
+        scalar(&spectrum(&out).0, "peak")
+    };
+    let (narrow, default, wide) = (peak("0.6"), peak("0.7"), peak("0.8"));
+    assert!(narrow > default + 0.5 && default > wide + 0.5, "peaks {narrow} / {default} / {wide}");
+    optimize("gbn", &path("default.csv"), &[]);
+    assert_eq!(std::fs::read(path("default.csv")).unwrap(), std::fs::read(path("s0.7.csv")).unwrap());
+    let o = trihex(&[
+        "optimize",
+        "gbn",
+        "-n",
+        "64",
+        "--gbn-sigma",
+        "0.9",
+        "--json",
+        "-o",
+        path("j.csv").to_str().unwrap(),
+    ]);
+    let json: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("optimize JSON");
+    assert_eq!(json["sigma"].as_f64(), Some(0.9), "{json}");
+}
+
 #[test]
 fn bad_optimize_requests_are_refused_before_any_file() {
     let dir = tempfile::tempdir().unwrap();
@@ -104,6 +135,9 @@ fn bad_optimize_requests_are_refused_before_any_file() {
         (vec!["optimize", "step:0.9", "-n", "1024", "-o", o], "0.9"),
         (vec!["optimize", "peak:0.4,2", "-n", "1024", "-o", o], "peak:0.4,2"),
         (vec!["optimize", "gbn", "-n", "1024", "-o", missing.to_str().unwrap()], "does not exist"),
+        (vec!["optimize", "gbn", "-n", "1024", "--gbn-sigma", "0.05", "-o", o], "--gbn-sigma 0.05"),
+        (vec!["optimize", "gbn", "-n", "1024", "--gbn-sigma", "NaN", "-o", o], "--gbn-sigma NaN"),
+        (vec!["optimize", "lloyd", "-n", "1024", "--gbn-sigma", "0.7", "-o", o], "--gbn-sigma"),
     ] {
         let r = trihex(&args);
         assert_refused(&r, names);
@@ -150,7 +184,8 @@ fn the_seed_decides_the_output_and_json_names_it() {
     assert!(o.status.success(), "{}", stderr(&o));
     let json: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("one JSON object");
     let keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
-    assert_eq!(keys, ["file", "points", "optimizer", "target", "iterations", "seed", "seconds"]);
+    // gbn adds its kernel width.
+    assert_eq!(keys, ["file", "points", "optimizer", "target", "iterations", "seed", "seconds", "sigma"]);
     assert_eq!(
         (json["points"].as_u64(), json["iterations"].as_u64(), json["seed"].as_u64()),
         (Some(1024), Some(3), Some(9))
