@@ -588,6 +588,25 @@ fn every_entry_is_read_at_its_row_column_and_rank() {
     }
 }
 
+/// `touch` reads inside the table for every key the sampler can give and any column, even
+/// out of range or NaN, and changes no offset.
+#[test]
+fn touching_any_key_at_any_column_stays_inside_the_table() {
+    for lut in [tiny_table(), &repeating_table()] {
+        let before = lut.offsets();
+        for s in 0..lib().rules().len() {
+            for rank in [0, 18, 36] {
+                let shape = crate::tiling::ShapeId::from_index_unchecked(s);
+                let key = ParentKey { shape, rank, parent_shape: shape };
+                for column in [f64::NAN, -1.0, 0.0, 1.0, 1.5, 36.0, 36.9, 37.0, 1e9, f64::INFINITY] {
+                    lut.touch(key, column);
+                }
+            }
+        }
+        assert_eq!(lut.offsets(), before);
+    }
+}
+
 /// A table whose rows repeat: row r holds the content of row r mod 5 (position key, 15 059
 /// rows, 5 distinct), each distinct row's entries distinct from the others'.
 fn repeating_table() -> OffsetLut {

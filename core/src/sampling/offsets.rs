@@ -49,6 +49,14 @@ pub trait OffsetTable: Send + Sync {
         Transition::Blend
     }
 
+    /// A hint that [`OffsetTable::offsets_at`] of `parent` at about `column` follows soon: a
+    /// table in memory larger than the caches reads the first entry it will need now, so
+    /// that the sampler can ask for a grandparent's emitting children together and their
+    /// cache misses overlap instead of each stalling in turn. Changes no value; the default
+    /// does nothing.
+    #[inline]
+    fn touch(&self, _parent: ParentKey, _column: f64) {}
+
     /// `out[j]` = [`interpolated_offset`]`(self, parent, column, j)` for j = 0 … out.len() − 1
     /// (fractional `column` ∈ [1, λ], `out.len()` ≤ λ): the offsets of one parent's children
     /// in one call, which a table answers from adjacent memory. An override must give the
