@@ -372,13 +372,11 @@ impl OffsetTable for OffsetLut {
 
     /// Loads the row's first entry of column ⌊`column`⌋ (the start of the run
     /// [`OffsetLut::offsets_at`] reads; its neighbour column follows in the next bytes).
-    #[inline]
-    fn touch(&self, parent: ParentKey, column: f64) {
+    #[inline(always)]
+    fn touch(&self, parent: ParentKey, column: f64) -> u8 {
         let row = self.design.row(parent, self.lambda);
         let lo = self.lower_column(column).min(self.lambda - 1);
-        if let Some(e) = self.data.get(row * entries_per_row(self.lambda) + entry(lo, 0)) {
-            std::hint::black_box(*e);
-        }
+        self.data.get(row * entries_per_row(self.lambda) + entry(lo, 0)).map_or(0, |e| e[0] as u8)
     }
 
     /// As [`OffsetLut::offsets_at`], the column pair found again only when a child's column

@@ -599,7 +599,7 @@ fn touching_any_key_at_any_column_stays_inside_the_table() {
                 let shape = crate::tiling::ShapeId::from_index_unchecked(s);
                 let key = ParentKey { shape, rank, parent_shape: shape };
                 for column in [f64::NAN, -1.0, 0.0, 1.0, 1.5, 36.0, 36.9, 37.0, 1e9, f64::INFINITY] {
-                    lut.touch(key, column);
+                    std::hint::black_box(lut.touch(key, column));
                 }
             }
         }

@@ -735,14 +735,16 @@ impl<'a> Sampler<'a> {
         // The children that will emit read their table rows soon after: ask for them all now
         // (at the column their density bound gives), so the rows' cache misses overlap.
         let per_unit = ctx.scale * self.levels[e.tile.level as usize + 1].area;
+        let mut loaded = 0u8;
         for c in &out[from..] {
             let rho = c.bound * per_unit;
             if rho < self.lambda as f64 {
                 let key = ParentKey { shape: c.tile.shape, rank: c.rank, parent_shape: c.parent_shape };
                 let column = ctx.transition.column(rho.max(1.0), dither(c.rank, self.lambda));
-                ctx.offsets.touch(key, column);
+                loaded ^= ctx.offsets.touch(key, column);
             }
         }
+        std::hint::black_box(loaded);
         Ok(())
     }
 
