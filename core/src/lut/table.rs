@@ -379,6 +379,11 @@ impl OffsetTable for OffsetLut {
         self.data.get(row * entries_per_row(self.lambda) + entry(lo, 0)).map_or(0, |e| e[0] as u8)
     }
 
+    #[inline(always)]
+    fn touches(&self) -> bool {
+        true
+    }
+
     /// As [`OffsetLut::offsets_at`], the column pair found again only when a child's column
     /// leaves the previous child's.
     #[inline]

@@ -604,7 +604,9 @@ fn touching_any_key_at_any_column_stays_inside_the_table() {
             }
         }
         assert_eq!(lut.offsets(), before);
+        assert!(lut.touches());
     }
+    assert!(!CentroidOffsets::new(lib()).touches(), "control: the centroid table has nothing to load");
 }
 
 /// A table whose rows repeat: row r holds the content of row r mod 5 (position key, 15 059

@@ -60,6 +60,13 @@ pub trait OffsetTable: Send + Sync {
         0
     }
 
+    /// Whether [`OffsetTable::touch`] loads anything: the sampler skips its hints for a
+    /// table that answers from a few cache lines (the default, false).
+    #[inline(always)]
+    fn touches(&self) -> bool {
+        false
+    }
+
     /// `out[j]` = [`interpolated_offset`]`(self, parent, column, j)` for j = 0 … out.len() − 1
     /// (fractional `column` ∈ [1, λ], `out.len()` ≤ λ): the offsets of one parent's children
     /// in one call, which a table answers from adjacent memory. An override must give the

@@ -734,6 +734,9 @@ impl<'a> Sampler<'a> {
         }
         // The children that will emit read their table rows soon after: ask for them all now
         // (at the column their density bound gives), so the rows' cache misses overlap.
+        if !ctx.offsets.touches() {
+            return Ok(());
+        }
         let per_unit = ctx.scale * self.levels[e.tile.level as usize + 1].area;
         let mut loaded = 0u8;
         for c in &out[from..] {
