@@ -68,6 +68,8 @@ mod tests {
         assert_eq!(torus_dist2(a, b), minimum_image(a - b).length_squared());
     }
 
+    /// The branch form of the minimum image is t − round(t) bit for bit, signed zeros, ties
+    /// and the far range included; control: plain t differs.
     #[test]
     fn nearest_image_is_t_minus_round_t_bit_for_bit() {
         let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 0.49999999999999994, 1.0, -1.0, 2.7, -3.2];

@@ -190,8 +190,6 @@ mod tests {
         out
     }
 
-    /// The branch form of the minimum image is t − round(t) bit for bit, signed zeros, ties
-    /// and the far range included; control: plain t differs.
     #[test]
     fn neighbours_match_brute_force_across_the_wrap() {
         let mut points = white_noise(700, 42);

@@ -704,13 +704,19 @@ impl<'a> Sampler<'a> {
         D: Density + ?Sized,
         O: OffsetTable + ?Sized,
     {
-        let k = e.tile.level as usize;
-        let wants = e.bound * ctx.scale * self.levels[k].area >= self.lambda as f64;
-        if wants && k + 2 > ctx.deepest as usize {
+        let wants = self.bound_rank_range(ctx, e) >= self.lambda as f64;
+        if wants && e.tile.level as usize + 2 > ctx.deepest as usize {
             stats.saturated += 1;
             return false;
         }
         wants
+    }
+
+    /// The rank range `e`'s density bound allows (bound × scale × the tile's area, samples):
+    /// `e` descends from λ on ([`Sampler::descends`]) and emits below.
+    #[inline]
+    fn bound_rank_range<D: ?Sized, O: ?Sized>(&self, ctx: &Ctx<'_, D, O>, e: &Entry) -> f64 {
+        e.bound * ctx.scale * self.levels[e.tile.level as usize].area
     }
 
     /// Pushes the kept children of `e` in rank order.
@@ -737,10 +743,9 @@ impl<'a> Sampler<'a> {
         if !ctx.offsets.touches() {
             return Ok(());
         }
-        let per_unit = ctx.scale * self.levels[e.tile.level as usize + 1].area;
         let mut loaded = 0u8;
         for c in &out[from..] {
-            let rho = c.bound * per_unit;
+            let rho = self.bound_rank_range(ctx, c);
             if rho < self.lambda as f64 {
                 let key = ParentKey { shape: c.tile.shape, rank: c.rank, parent_shape: c.parent_shape };
                 let column = ctx.transition.column(rho.max(1.0), dither(c.rank, self.lambda));

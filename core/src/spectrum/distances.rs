@@ -8,8 +8,7 @@
 use rayon::prelude::*;
 
 use crate::DVec2;
-pub(crate) use crate::torus::torus_dist2;
-use crate::torus::wrap_point;
+use crate::torus::{torus_dist2, wrap_point};
 
 /// The largest possible minimum distance of N points on the unit torus (hexagonal packing),
 /// d_max = √(2 / (√3·N)), in unit-torus units. `n` is a point count (possibly a mean, hence f64).

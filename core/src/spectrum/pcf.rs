@@ -8,8 +8,9 @@
 
 use rayon::prelude::*;
 
-use super::distances::{TorusGrid, d_max, torus_dist2};
+use super::distances::{TorusGrid, d_max};
 use crate::DVec2;
+use crate::torus::torus_dist2;
 
 /// Invalid arguments of [`pair_correlation`] (the offending value is carried).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
