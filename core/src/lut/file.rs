@@ -151,9 +151,10 @@ pub fn encode(library: &RuleLibrary, lut: &OffsetLut) -> Vec<u8> {
     out.extend_from_slice(&lut.meta().seed.to_le_bytes());
     out.extend_from_slice(&(meta.len() as u32).to_le_bytes());
     out.extend_from_slice(meta.as_bytes());
+    let fixed = lut.fixed();
     for column in 1..lambda as usize {
         let first = entry(column, 0);
-        let segments = lut.fixed().chunks_exact(per_row).map(|row| &row[first..first + column]);
+        let segments = fixed.chunks_exact(per_row).map(|row| &row[first..first + column]);
         let (index, distinct) = first_use_index(segments);
         out.extend_from_slice(&(distinct.len() as u32).to_le_bytes());
         if index_width(distinct.len()) == 2 {

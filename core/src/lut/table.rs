@@ -1,12 +1,10 @@
-//! The in-memory offset table: fixed-point offsets per row, rank-range column and rank, laid
-//! out as the files store them (row, then column, then rank), so the children of one emitting
-//! tile, which read columns ⌊ρ⌋ and ⌊ρ⌋ + 1 of its row, read one run of adjacent bytes.
-//!
-//! Measured against a layout that puts the λ sibling rows' entries of each column next to each
-//! other (so siblings at nearly the same density share cache lines): no difference beyond the
-//! noise of `trihex bench --lut blue --reps 11 --sizes 1e5,1e6 --no-sparse` (parent-mean with
-//! table over without, 10⁶ points: 0.59–0.94 with it, 0.55–0.88 without, uniform and three
-//! images), so the simpler layout stays.
+//! The in-memory offset table: fixed-point offsets per row, rank-range column and rank. Rows
+//! are grouped as the key design groups siblings (with [`KeyDesign::Position`] the λ children
+//! of one parent have the λ consecutive rows of their grandparent's shape), and within a group
+//! the layout is column, then row, then rank: the siblings of one emitting tile, which read
+//! columns ⌊ρ⌋ and ⌊ρ⌋ + 1 of their rows at nearly the same ρ, read two runs of adjacent
+//! bytes instead of a few bytes from each of λ rows 1 332 bytes apart. Files store rows
+//! whole (row, then column, then rank; [`OffsetLut::fixed`]).
 
 use super::key::KeyDesign;
 use crate::DVec2;
@@ -103,7 +101,11 @@ pub enum TableError {
 pub struct OffsetLut {
     design: KeyDesign,
     lambda: usize,
-    /// rows × [`entries_per_row`] fixed-point offsets (x, y) from the start, in q_r.
+    /// Consecutive rows whose columns are stored side by side ([`OffsetLut::start`]): λ for
+    /// [`KeyDesign::Position`] (one grandparent shape's rows, i.e. siblings), else 1.
+    group: usize,
+    /// rows × [`entries_per_row`] fixed-point offsets (x, y) from the start, in q_r, in the
+    /// grouped layout of the [module docs](self).
     data: Vec<[i8; 2]>,
     /// Per column 0 … λ − 1: q_r (index 0 unused).
     quantum: Vec<f64>,
@@ -132,10 +134,12 @@ impl OffsetLut {
         }
         let quantum = (0..lambda).map(|c| if c == 0 { 0.0 } else { quantum(library, c) }).collect();
         let anchor = column1_starts(library, design);
+        let group = if design == KeyDesign::Position { lambda } else { 1 };
         let mut lut = OffsetLut {
             design,
             lambda,
-            data,
+            group,
+            data: Vec::new(),
             quantum,
             anchor,
             last: Vec::new(),
@@ -143,6 +147,13 @@ impl OffsetLut {
             name: if meta.target.is_empty() { design.name().to_string() } else { meta.target.clone() },
             meta,
         };
+        lut.data = vec![[0; 2]; data.len()];
+        for row in 0..rows {
+            for column in 1..lambda {
+                let (to, from) = (lut.start(row, column), row * per_row + entry(column, 0));
+                lut.data[to..to + column].copy_from_slice(&data[from..from + column]);
+            }
+        }
         lut.last = derive_last_column(library, &lut);
         let mut max: f64 = lut.last.iter().map(|v| v.length()).fold(0.0, f64::max);
         for row in 0..rows {
@@ -202,9 +213,25 @@ impl OffsetLut {
         self.data.len() / entries_per_row(self.lambda)
     }
 
-    /// The stored fixed-point offsets, row-major.
-    pub fn fixed(&self) -> &[[i8; 2]] {
-        &self.data
+    /// The stored fixed-point offsets, row-major (rows × [`entries_per_row`], the order
+    /// [`OffsetLut::from_fixed`] takes and files store).
+    pub fn fixed(&self) -> Vec<[i8; 2]> {
+        let mut out = Vec::with_capacity(self.data.len());
+        for row in 0..self.rows() {
+            for column in 1..self.lambda {
+                let start = self.start(row, column);
+                out.extend_from_slice(&self.data[start..start + column]);
+            }
+        }
+        out
+    }
+
+    /// Where column `column` (1 … λ − 1) of `row` starts in the grouped layout: its ranks
+    /// 0 … column − 1 follow.
+    #[inline(always)]
+    pub(crate) fn start(&self, row: usize, column: usize) -> usize {
+        let (g, member) = (row / self.group, row % self.group);
+        (g * entries_per_row(self.lambda) + entry(column, 0)) * self.group + member * column
     }
 
     /// The stored offsets in child-level lattice units, row-major (columns 1 … λ − 1).
@@ -269,13 +296,6 @@ impl OffsetLut {
         )
     }
 
-    /// The stored entries of `row` (columns 1 … λ − 1).
-    #[inline(always)]
-    fn stored_row(&self, row: usize) -> &[[i8; 2]] {
-        let per_row = entries_per_row(self.lambda);
-        &self.data[row * per_row..(row + 1) * per_row]
-    }
-
     /// Whether every rank up to `lo` at the fractional column `lo + frac` reads stored
     /// entries only (`frac` > 0 and `lo` + 1 < λ: neither column is the derived column λ):
     /// the common case, which [`StoredPair::offset`] answers without
@@ -285,26 +305,28 @@ impl OffsetLut {
         frac > 0.0 && lo + 1 < self.lambda
     }
 
-    /// [`StoredPair::offset`] of `rank` ≤ `lo` for the row `row` (entries `stored`) at the
-    /// fractional column `lo + frac`, computed from the row directly (the same operations, so
-    /// the same bits): what a child at its own column reads.
+    /// [`StoredPair::offset`] of `rank` ≤ `lo` for the row `row` at the fractional column
+    /// `lo + frac`, computed from the table directly (the same operations, so the same bits):
+    /// what a child at its own column reads.
     #[inline(always)]
-    fn stored_between(&self, stored: &[[i8; 2]], row: usize, lo: usize, rank: usize, frac: f64) -> DVec2 {
-        let b = from_fixed(stored[entry(lo + 1, rank)], self.quantum[lo + 1]);
+    fn stored_between(&self, row: usize, lo: usize, rank: usize, frac: f64) -> DVec2 {
+        let b = from_fixed(self.data[self.start(row, lo + 1) + rank], self.quantum[lo + 1]);
         if rank == lo {
             return b;
         }
-        let a = from_fixed(stored[entry(lo, rank)], self.quantum[lo]);
+        let a = from_fixed(self.data[self.start(row, lo) + rank], self.quantum[lo]);
         lerp(if lo == 1 { a + self.anchor[row] } else { a }, b, frac)
     }
 
-    /// The stored columns `lo` and `lo` + 1 of `row` (whose entries are `stored`), for a
-    /// fractional column `lo + frac` where [`OffsetLut::reads_stored`] holds.
+    /// The stored columns `lo` and `lo` + 1 of `row`, for a fractional column `lo + frac`
+    /// where [`OffsetLut::reads_stored`] holds.
     #[inline(always)]
-    fn stored_pair<'t>(&'t self, stored: &'t [[i8; 2]], row: usize, lo: usize) -> StoredPair<'t> {
+    fn stored_pair(&self, row: usize, lo: usize) -> StoredPair<'_> {
+        let (a, b) = (self.start(row, lo), self.start(row, lo + 1));
         StoredPair {
             lo,
-            a: &stored[entry(lo, 0)..],
+            a: &self.data[a..a + lo],
+            b: &self.data[b..b + lo + 1],
             qa: self.quantum[lo],
             qb: self.quantum[lo + 1],
             anchor: (lo == 1).then(|| self.anchor[row]),
@@ -318,7 +340,7 @@ impl OffsetLut {
             let start = row * self.lambda;
             Entries::Derived(&self.last[start..start + self.lambda])
         } else {
-            let start = row * entries_per_row(self.lambda) + entry(column, 0);
+            let start = self.start(row, column);
             Entries::Stored {
                 fixed: &self.data[start..start + column],
                 quantum: self.quantum[column],
@@ -345,7 +367,7 @@ impl OffsetTable for OffsetLut {
         let frac = column - lo as f64;
         let done = if self.reads_stored(lo, frac) {
             let done = out.len().min(lo + 1);
-            let pair = self.stored_pair(self.stored_row(row), row, lo);
+            let pair = self.stored_pair(row, lo);
             for (rank, o) in out[..done].iter_mut().enumerate() {
                 *o = pair.offset(rank, frac);
             }
@@ -370,26 +392,11 @@ impl OffsetTable for OffsetLut {
         }
     }
 
-    /// Loads the row's first entry of column ⌊`column`⌋ (the start of the run
-    /// [`OffsetLut::offsets_at`] reads; its neighbour column follows in the next bytes).
-    #[inline(always)]
-    fn touch(&self, parent: ParentKey, column: f64) -> u8 {
-        let row = self.design.row(parent, self.lambda);
-        let lo = self.lower_column(column).min(self.lambda - 1);
-        self.data.get(row * entries_per_row(self.lambda) + entry(lo, 0)).map_or(0, |e| e[0] as u8)
-    }
-
-    #[inline(always)]
-    fn touches(&self) -> bool {
-        true
-    }
-
     /// As [`OffsetLut::offsets_at`], the column pair found again only when a child's column
     /// leaves the previous child's.
     #[inline]
     fn offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], out: &mut [DVec2]) {
         let row = self.design.row(parent, self.lambda);
-        let stored = self.stored_row(row);
         let mut pair: Option<(Run<'_>, Run<'_>)> = None;
         for (&(rank, column), o) in children.iter().zip(out) {
             let lo = self.lower_column(column);
@@ -398,12 +405,12 @@ impl OffsetTable for OffsetLut {
             if j <= lo && self.reads_stored(lo, frac) {
                 // Read straight from the row: building a StoredPair per child, or keeping the
                 // last child's, measured slower.
-                *o = self.stored_between(stored, row, lo, j, frac);
+                *o = self.stored_between(row, lo, j, frac);
                 continue;
             }
             if j < lo && frac == 0.0 && lo < self.lambda {
                 // A whole stored column: its own entry (`Run::offset`'s operations).
-                let a = from_fixed(stored[entry(lo, j)], self.quantum[lo]);
+                let a = from_fixed(self.data[self.start(row, lo) + j], self.quantum[lo]);
                 *o = if lo == 1 { a + self.anchor[row] } else { a };
                 continue;
             }
@@ -487,8 +494,10 @@ impl Run<'_> {
 /// `lo` reads at a fractional column `lo + frac`, `frac` > 0.
 struct StoredPair<'a> {
     lo: usize,
-    /// The row's entries from column `lo`'s first: column `lo` + 1 follows it directly.
+    /// Column `lo`'s entries (ranks 0 … `lo` − 1).
     a: &'a [[i8; 2]],
+    /// Column `lo` + 1's entries (ranks 0 … `lo`).
+    b: &'a [[i8; 2]],
     qa: f64,
     qb: f64,
     /// Column 1's anchor, when `lo` = 1.
@@ -502,7 +511,7 @@ impl StoredPair<'_> {
     /// [`between_columns`], so the same bits.
     #[inline(always)]
     fn offset(&self, rank: usize, frac: f64) -> DVec2 {
-        let b = from_fixed(self.a[self.lo + rank], self.qb);
+        let b = from_fixed(self.b[rank], self.qb);
         if rank == self.lo {
             return b;
         }

@@ -588,25 +588,34 @@ fn every_entry_is_read_at_its_row_column_and_rank() {
     }
 }
 
-/// `touch` reads inside the table for every key the sampler can give and any column, even
-/// out of range or NaN, and changes no offset.
+/// With the position key the λ children of one parent (rows g·λ + j, j = 0 … λ − 1) store
+/// each column's runs one after another, so siblings at one column read adjacent bytes and
+/// the groups tile the table; the other designs keep each row whole (control: there
+/// consecutive rows' runs of a column are a whole row apart).
 #[test]
-fn touching_any_key_at_any_column_stays_inside_the_table() {
-    for lut in [tiny_table(), &repeating_table()] {
-        let before = lut.offsets();
-        for s in 0..lib().rules().len() {
-            for rank in [0, 18, 36] {
-                let shape = crate::tiling::ShapeId::from_index_unchecked(s);
-                let key = ParentKey { shape, rank, parent_shape: shape };
-                for column in [f64::NAN, -1.0, 0.0, 1.0, 1.5, 36.0, 36.9, 37.0, 1e9, f64::INFINITY] {
-                    std::hint::black_box(lut.touch(key, column));
+fn siblings_read_adjacent_runs_of_a_column_with_the_position_key() {
+    let lambda = lib().subdivision().lambda() as usize;
+    let per_row = table::entries_per_row(lambda);
+    for design in KeyDesign::ALL {
+        let rows = design.rows(lib().rules().len(), lambda);
+        let lut = OffsetLut::from_fixed(lib(), design, vec![[0; 2]; rows * per_row], tiny_meta()).unwrap();
+        let mut covered = vec![false; rows * per_row];
+        for row in 0..rows {
+            for column in 1..lambda {
+                let start = lut.start(row, column);
+                for c in &mut covered[start..start + column] {
+                    assert!(!*c, "{design:?}: row {row} column {column} overlaps another run");
+                    *c = true;
+                }
+                if row + 1 < rows && (row + 1) % lambda != 0 {
+                    let next = lut.start(row + 1, column);
+                    let gap = if design == KeyDesign::Position { column } else { per_row };
+                    assert_eq!(next, start + gap, "{design:?}: rows {row}, {} at column {column}", row + 1);
                 }
             }
         }
-        assert_eq!(lut.offsets(), before);
-        assert!(lut.touches());
+        assert!(covered.iter().all(|&c| c), "{design:?}: every entry has a place");
     }
-    assert!(!CentroidOffsets::new(lib()).touches(), "control: the centroid table has nothing to load");
 }
 
 /// A table whose rows repeat: row r holds the content of row r mod 5 (position key, 15 059

@@ -49,24 +49,6 @@ pub trait OffsetTable: Send + Sync {
         Transition::Blend
     }
 
-    /// A hint that [`OffsetTable::offsets_at`] of `parent` at about `column` follows soon: a
-    /// table in memory larger than the caches loads the first entry it will need now and
-    /// returns a byte of it, which the caller folds with the others into one
-    /// [`std::hint::black_box`] (so the loads stay, and none waits for another): the sampler
-    /// asks for a grandparent's emitting children together, and their cache misses overlap
-    /// instead of each stalling in turn. Changes no value; the default loads nothing (0).
-    #[inline(always)]
-    fn touch(&self, _parent: ParentKey, _column: f64) -> u8 {
-        0
-    }
-
-    /// Whether [`OffsetTable::touch`] loads anything: the sampler skips its hints for a
-    /// table that answers from a few cache lines (the default, false).
-    #[inline(always)]
-    fn touches(&self) -> bool {
-        false
-    }
-
     /// `out[j]` = [`interpolated_offset`]`(self, parent, column, j)` for j = 0 … out.len() − 1
     /// (fractional `column` ∈ [1, λ], `out.len()` ≤ λ): the offsets of one parent's children
     /// in one call, which a table answers from adjacent memory. An override must give the

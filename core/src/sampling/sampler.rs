@@ -732,27 +732,11 @@ impl<'a> Sampler<'a> {
         O: OffsetTable + ?Sized,
     {
         let children = self.library.children(&e.tile).map_err(TraverseError::from)?;
-        let from = out.len();
         for (rank, child) in children.enumerate() {
             if let Some(entry) = self.keep(ctx, child, rank as u32, e.tile.shape, stats) {
                 out.push(entry);
             }
         }
-        // The children that will emit read their table rows soon after: ask for them all now
-        // (at the column their density bound gives), so the rows' cache misses overlap.
-        if !ctx.offsets.touches() {
-            return Ok(());
-        }
-        let mut loaded = 0u8;
-        for c in &out[from..] {
-            let rho = self.bound_rank_range(ctx, c);
-            if rho < self.lambda as f64 {
-                let key = ParentKey { shape: c.tile.shape, rank: c.rank, parent_shape: c.parent_shape };
-                let column = ctx.transition.column(rho.max(1.0), dither(c.rank, self.lambda));
-                loaded ^= ctx.offsets.touch(key, column);
-            }
-        }
-        std::hint::black_box(loaded);
         Ok(())
     }
 
