@@ -14,6 +14,14 @@ pub enum DensityError {
         /// Height in pixels.
         height: usize,
     },
+    /// A side of 2³² pixels or more (pixels are addressed through u32).
+    #[error("density grid {width}×{height} is too large: each side must be under 2^32 pixels")]
+    TooLarge {
+        /// Width in pixels.
+        width: usize,
+        /// Height in pixels.
+        height: usize,
+    },
     /// The value array does not match the dimensions.
     #[error("density grid has {got} values, expected {width}×{height}")]
     SizeMismatch {
@@ -54,7 +62,10 @@ pub(crate) fn check_grid<T: Copy + Into<f64>>(
     if width == 0 || height == 0 {
         return Err(DensityError::Empty { width, height });
     }
-    if values.len() != width * height {
+    if u32::try_from(width.max(height)).is_err() {
+        return Err(DensityError::TooLarge { width, height });
+    }
+    if values.len() != width.saturating_mul(height) {
         return Err(DensityError::SizeMismatch { width, height, got: values.len() });
     }
     match values.iter().map(|&v| v.into()).position(|v: f64| !(v.is_finite() && v >= 0.0)) {

@@ -29,6 +29,9 @@ pub struct ImageDensity {
     blocks: Vec<f32>,
     /// Blocks per block row.
     blocks_wide: usize,
+    /// The last column and row (W − 1, H − 1): where a point on the domain's far edge after
+    /// rounding is read.
+    last: [u32; 2],
 }
 
 /// Side of the lookup blocks of [`ImageDensity`], pixels.
@@ -176,6 +179,7 @@ impl ImageDensity {
             mip: MipPyramid::new(width, height, values),
             blocks,
             blocks_wide,
+            last: [width as u32 - 1, height as u32 - 1],
         })
     }
 
@@ -201,11 +205,13 @@ impl ImageDensity {
     }
 
     /// Width in pixels.
+    #[inline]
     pub fn width(&self) -> usize {
         self.mip.width()
     }
 
     /// Height in pixels.
+    #[inline]
     pub fn height(&self) -> usize {
         self.mip.height()
     }
@@ -236,13 +242,16 @@ impl Density for ImageDensity {
         self.domain
     }
 
-    #[inline]
+    /// The sampler's hottest call (once per child of every emitting tile): no calls inside,
+    /// and the pixel found through u32 (inside the domain p·M ∈ [0, W] × [0, H], W and H
+    /// below 2³², see `from_values`), whose saturating conversion is cheaper than usize's.
+    #[inline(always)]
     fn value(&self, p: DVec2) -> f64 {
         if !self.domain.contains(p) {
             return 0.0;
         }
-        let col = ((p.x * self.scale) as usize).min(self.width() - 1);
-        let up = ((p.y * self.scale) as usize).min(self.height() - 1);
+        let col = ((p.x * self.scale) as u32).min(self.last[0]) as usize;
+        let up = ((p.y * self.scale) as u32).min(self.last[1]) as usize;
         f64::from(self.blocks[block_index(self.blocks_wide, col, up)])
     }
 
@@ -281,6 +290,19 @@ fn block_index(blocks_wide: usize, col: usize, up: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A side of 2³² pixels is refused before anything is allocated (pixels are found
+    /// through u32); a grid whose sides fit is built (control), and reads its far corner at
+    /// the last pixel.
+    #[test]
+    fn sides_beyond_u32_are_refused() {
+        let e = ImageDensity::from_values(1 << 32, 1, Vec::new()).err().expect("too large");
+        assert!(matches!(e, DensityError::TooLarge { width: 4_294_967_296, height: 1 }), "{e}");
+        assert!(e.to_string().contains("4294967296×1"), "{e}");
+        let d = ImageDensity::from_values(3, 2, vec![0.0, 0.0, 7.0, 0.0, 0.0, 0.0]).expect("control");
+        let corner = DVec2::new(d.domain().width.next_down(), d.domain().height.next_down());
+        assert_eq!(d.value(corner), 7.0);
+    }
 
     #[test]
     fn values_bounds_and_integral_follow_the_domain_convention() {

@@ -81,11 +81,13 @@ impl MipPyramid {
     }
 
     /// Width of the base grid in pixels.
+    #[inline]
     pub fn width(&self) -> usize {
         self.width
     }
 
     /// Height of the base grid in pixels.
+    #[inline]
     pub fn height(&self) -> usize {
         self.height
     }

@@ -148,22 +148,23 @@ impl OffsetLut {
             meta,
         };
         lut.data = vec![[0; 2]; data.len()];
-        for row in 0..rows {
+        // The largest offset, read from the row-major input as it is rearranged (the
+        // operations of `Run::offset`, so the same bits).
+        let mut max: f64 = 0.0;
+        for (row, fixed) in data.chunks_exact(per_row).enumerate() {
             for column in 1..lambda {
-                let (to, from) = (lut.start(row, column), row * per_row + entry(column, 0));
-                lut.data[to..to + column].copy_from_slice(&data[from..from + column]);
-            }
-        }
-        lut.last = derive_last_column(library, &lut);
-        let mut max: f64 = lut.last.iter().map(|v| v.length()).fold(0.0, f64::max);
-        for row in 0..rows {
-            for column in 1..lambda {
-                for rank in 0..column {
-                    max = max.max(lut.row_offset(row, column, rank).length());
+                let (to, from) = (lut.start(row, column), entry(column, 0));
+                let run = &fixed[from..from + column];
+                lut.data[to..to + column].copy_from_slice(run);
+                let q = lut.quantum[column];
+                for &v in run {
+                    let o = from_fixed(v, q);
+                    max = max.max(if column == 1 { o + lut.anchor[row] } else { o }.length());
                 }
             }
         }
-        lut.max_offset = max;
+        lut.last = derive_last_column(library, &lut);
+        lut.max_offset = lut.last.iter().map(|v| v.length()).fold(max, f64::max);
         Ok(lut)
     }
 
