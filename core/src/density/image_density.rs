@@ -296,7 +296,7 @@ mod tests {
     /// the last pixel.
     #[test]
     fn sides_beyond_u32_are_refused() {
-        let e = ImageDensity::from_values(1 << 32, 1, Vec::new()).err().expect("too large");
+        let e = ImageDensity::from_values(1 << 32, 1, Vec::new()).expect_err("too large");
         assert!(matches!(e, DensityError::TooLarge { width: 4_294_967_296, height: 1 }), "{e}");
         assert!(e.to_string().contains("4294967296×1"), "{e}");
         let d = ImageDensity::from_values(3, 2, vec![0.0, 0.0, 7.0, 0.0, 0.0, 0.0]).expect("control");
