@@ -388,6 +388,9 @@ struct Ctx<'r, D: ?Sized, O: ?Sized> {
     /// The normalized f every child reads when the density is uniform and children outside
     /// the domain read its edge ([`Ctx::extend_edges`]): no density read per child.
     uniform_child: Option<f64>,
+    /// Whether the density is positive all over its domain (its minimum there, > 0): then a
+    /// moved sample is kept exactly when it lies in the domain, with no density read.
+    positive_domain: bool,
     /// The domain's far corner (width, height), each coordinate one step below its edge: the
     /// largest point [`Domain::clamp`] gives.
     far_corner: DVec2,
@@ -570,6 +573,11 @@ impl<'a> Sampler<'a> {
             far_corner: {
                 let d = density.domain();
                 DVec2::new(d.width.next_down(), d.height.next_down())
+            },
+            positive_domain: {
+                let d = density.domain();
+                let whole = DensityRect::new(DVec2::ZERO, DVec2::new(d.width.next_down(), d.height.next_down()));
+                density.min_over(&whole) > 0.0
             },
             deepest: request.max_level.map_or(self.max_level, |l| l.min(self.max_level)),
         };
@@ -844,9 +852,7 @@ impl<'a> Sampler<'a> {
                 p
             } else {
                 let p = base + complex_mul(self.child_centroid[s + j] + offset, to_unit);
-                let positive_at_p = if ctx.uniform_child.is_some() {
-                    // A uniform density (positive: this child passed its threshold) is
-                    // positive exactly on its domain.
+                let positive_at_p = if ctx.positive_domain {
                     ctx.domain.contains(p)
                 } else {
                     *positive.get_or_insert_with(|| {
