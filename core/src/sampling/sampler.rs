@@ -558,6 +558,7 @@ impl<'a> Sampler<'a> {
         buffers.samples.clear();
         let max_offset = offsets.max_offset();
         let extend_edges = max_offset > 0.0;
+        let far_corner = DVec2::new(density.domain().width.next_down(), density.domain().height.next_down());
         let ctx = Ctx {
             density,
             offsets,
@@ -570,15 +571,8 @@ impl<'a> Sampler<'a> {
             domain: density.domain(),
             extend_edges,
             uniform_child: density.uniform_value().filter(|_| extend_edges).map(|v| v * norm[0] * norm[1]),
-            far_corner: {
-                let d = density.domain();
-                DVec2::new(d.width.next_down(), d.height.next_down())
-            },
-            positive_domain: {
-                let d = density.domain();
-                let whole = DensityRect::new(DVec2::ZERO, DVec2::new(d.width.next_down(), d.height.next_down()));
-                density.min_over(&whole) > 0.0
-            },
+            far_corner,
+            positive_domain: density.min_over(&DensityRect::new(DVec2::ZERO, far_corner)) > 0.0,
             deepest: request.max_level.map_or(self.max_level, |l| l.min(self.max_level)),
         };
         let root = Root::from_seed(self.library, request.seed).tile();

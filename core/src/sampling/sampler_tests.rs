@@ -612,8 +612,9 @@ impl<D: Density> Density for Overridden<'_, D> {
 
 /// The density's lower bound only saves work: with a table moving samples onto white paper
 /// (zero density), the samples are the same whether each moved one is checked by reading the
-/// density again (the default bound, 0) or skipped where the image's bound proves it positive.
-/// Control: a bound that claims positivity everywhere keeps samples where the density is 0.
+/// density again (the default bound, 0) or skipped where the image's bound proves it positive
+/// (over a tile's disc, or over the whole domain). Control: a bound that claims positivity
+/// everywhere keeps samples where the density is 0.
 #[test]
 fn a_density_floor_skips_rereads_without_changing_the_samples() {
     let lib = default_library();
@@ -637,6 +638,16 @@ fn a_density_floor_skips_rereads_without_changing_the_samples() {
         let lying = run(Some(1.0));
         let on_white = lying.iter().filter(|x| img.value(x.position) == 0.0).count();
         assert!(on_white > 20, "{threshold:?}: {on_white} samples on white");
+    }
+    // The same discs on grey paper: positive over the whole domain, so a moved sample is kept
+    // by the domain test alone; the same samples as re-reading the density at each.
+    let grey = ImageDensity::from_fn(256, 256, |p| 0.05 + img.value(p)).unwrap();
+    for threshold in [Threshold::ParentMean, Threshold::ChildPoint, Threshold::ParentArea] {
+        let request = Request { threshold, ..Request::count(40_000) };
+        let run = |floor| {
+            s.sample(&Overridden { inner: &grey, floor, uniform: None }, lut, &request).unwrap().samples
+        };
+        assert_eq!(run(Some(0.0)), run(None), "{threshold:?} on grey");
     }
 }
 
