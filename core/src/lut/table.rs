@@ -5,6 +5,11 @@
 //! columns ⌊ρ⌋ and ⌊ρ⌋ + 1 of their rows at nearly the same ρ, read two runs of adjacent
 //! bytes instead of a few bytes from each of λ rows 1 332 bytes apart. Files store rows
 //! whole (row, then column, then rank; [`OffsetLut::fixed`]).
+//!
+//! Measured (`trihex bench --lut blue --reps 15 --sizes 1e6 --no-sparse`, builds alternating,
+//! parent-mean throughput with `blue` over without, one thread): rows whole (with the
+//! row-touch hints this layout replaced) 0.60–0.84 on camera and 0.74–0.82 on the uniform
+//! square over 14 runs; grouped 0.76–0.87 and 0.84–0.89 over 10 (one more at 1.16).
 
 use super::key::KeyDesign;
 use crate::DVec2;
