@@ -154,7 +154,9 @@ impl OffsetLut {
         };
         lut.data = vec![[0; 2]; data.len()];
         // The largest offset, read from the row-major input as it is rearranged (the
-        // operations of `Run::offset`, so the same bits).
+        // operations of `Run::offset`, so the same bits), as the largest squared length (a
+        // square root is monotone, so its root is the largest length; one root, not one per
+        // entry in a serial chain).
         let mut max: f64 = 0.0;
         for (row, fixed) in data.chunks_exact(per_row).enumerate() {
             for column in 1..lambda {
@@ -164,12 +166,12 @@ impl OffsetLut {
                 let q = lut.quantum[column];
                 for &v in run {
                     let o = from_fixed(v, q);
-                    max = max.max(if column == 1 { o + lut.anchor[row] } else { o }.length());
+                    max = max.max(if column == 1 { o + lut.anchor[row] } else { o }.length_squared());
                 }
             }
         }
         lut.last = derive_last_column(library, &lut);
-        lut.max_offset = lut.last.iter().map(|v| v.length()).fold(max, f64::max);
+        lut.max_offset = lut.last.iter().map(|v| v.length()).fold(max.sqrt(), f64::max);
         Ok(lut)
     }
 

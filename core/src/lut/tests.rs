@@ -618,6 +618,27 @@ fn siblings_read_adjacent_runs_of_a_column_with_the_position_key() {
     }
 }
 
+/// `max_offset` (the sampler's culling margin) is the largest length of any offset the table
+/// gives, column λ included, bit for bit as reading every entry finds it; control: the shipped
+/// table's is not the tiny bake's (the check sees the values).
+#[test]
+fn the_largest_offset_is_the_largest_entry() {
+    let lambda = lib().subdivision().lambda() as usize;
+    let shipped = crate::lut::shipped::load("blue", lib()).unwrap();
+    for lut in [tiny_table(), &repeating_table(), shipped] {
+        let mut max: f64 = 0.0;
+        for row in 0..lut.rows() {
+            for column in 1..=lambda {
+                for rank in 0..column {
+                    max = max.max(lut.row_offset(row, column, rank).length());
+                }
+            }
+        }
+        assert_eq!(lut.max_offset(), max, "{}", lut.name());
+    }
+    assert_ne!(shipped.max_offset(), tiny_table().max_offset());
+}
+
 /// A table whose rows repeat: row r holds the content of row r mod 5 (position key, 15 059
 /// rows, 5 distinct), each distinct row's entries distinct from the others'.
 fn repeating_table() -> OffsetLut {
