@@ -40,7 +40,6 @@ impl ThresholdArg {
     }
 }
 
-/// Arguments of `trihex sample`.
 /// The density a `trihex sample` run reads, by its concrete type (see [`run`]).
 enum SampleDensity {
     /// `--density IMAGE`.
@@ -49,6 +48,7 @@ enum SampleDensity {
     Procedural(Procedural),
 }
 
+/// Arguments of `trihex sample`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Offset table moving each sample from its tile's centroid: a shipped table (`blue`,

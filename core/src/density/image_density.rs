@@ -30,7 +30,8 @@ pub struct ImageDensity {
     /// Blocks per block row.
     blocks_wide: usize,
     /// The last column and row (W − 1, H − 1): where a point on the domain's far edge after
-    /// rounding is read.
+    /// rounding is read. Stored, not derived per read: `width() - 1` in usize per read cost
+    /// 381.8 M instructions against 371.9 M (camera, 2·10⁵ points with `blue`, callgrind).
     last: [u32; 2],
 }
 

@@ -106,8 +106,8 @@ pub enum TableError {
 pub struct OffsetLut {
     design: KeyDesign,
     lambda: usize,
-    /// Consecutive rows whose columns are stored side by side ([`OffsetLut::start`]): λ for
-    /// [`KeyDesign::Position`] (one grandparent shape's rows, i.e. siblings), else 1.
+    /// Consecutive rows whose columns are stored side by side ([`OffsetLut::start`]): the
+    /// design's [`KeyDesign::sibling_rows`].
     group: usize,
     /// rows × [`entries_per_row`] fixed-point offsets (x, y) from the start, in q_r, in the
     /// grouped layout of the [module docs](self).
@@ -139,7 +139,7 @@ impl OffsetLut {
         }
         let quantum = (0..lambda).map(|c| if c == 0 { 0.0 } else { quantum(library, c) }).collect();
         let anchor = column1_starts(library, design);
-        let group = if design == KeyDesign::Position { lambda } else { 1 };
+        let group = design.sibling_rows(lambda);
         let mut lut = OffsetLut {
             design,
             lambda,

@@ -706,19 +706,13 @@ impl<'a> Sampler<'a> {
         D: Density + ?Sized,
         O: OffsetTable + ?Sized,
     {
-        let wants = self.bound_rank_range(ctx, e) >= self.lambda as f64;
-        if wants && e.tile.level as usize + 2 > ctx.deepest as usize {
+        let k = e.tile.level as usize;
+        let wants = e.bound * ctx.scale * self.levels[k].area >= self.lambda as f64;
+        if wants && k + 2 > ctx.deepest as usize {
             stats.saturated += 1;
             return false;
         }
         wants
-    }
-
-    /// The rank range `e`'s density bound allows (bound × scale × the tile's area, samples):
-    /// `e` descends from λ on ([`Sampler::descends`]) and emits below.
-    #[inline]
-    fn bound_rank_range<D: ?Sized, O: ?Sized>(&self, ctx: &Ctx<'_, D, O>, e: &Entry) -> f64 {
-        e.bound * ctx.scale * self.levels[e.tile.level as usize].area
     }
 
     /// Pushes the kept children of `e` in rank order.
