@@ -132,6 +132,13 @@ pub struct Args {
     /// between them needs. Columns then depend on the ones below (see README).
     #[arg(long)]
     warm_start: bool,
+    /// Start each baked column from the GBN optimizer's own output over the bake window
+    /// (every point takes the nearest free GBN point; each entry the mean of its instances)
+    /// instead of the children's centroids, so the descent begins from an amorphous pattern
+    /// rather than the children's hex lattice. Costs a GBN set of the window's points per
+    /// column (about as long as the column's descent). Not with --warm-start; see README.
+    #[arg(long, conflicts_with = "warm_start")]
+    gbn_start: bool,
     /// The sampler's --transition the table is baked for (recorded in its metadata): with
     /// --between, the fractional ranges are optimized as that transition samples them;
     /// `per-parent` also leaves out the halfway lattice guard, which models the blend.
@@ -212,6 +219,7 @@ pub fn run(args: &Args) -> Result<()> {
     params.between = args.between;
     params.between_weight = args.between_weight;
     params.warm_start = args.warm_start;
+    params.gbn_start = args.gbn_start;
     let lib = args.tiling.library()?;
     let base = match (&args.from, &args.columns) {
         (Some(path), Some(list)) => {

@@ -29,7 +29,7 @@ use super::window::Window;
 use crate::DVec2;
 use crate::optimize::gbn::KERNEL_CUTOFF_SIGMAS;
 use crate::optimize::target::interpolate;
-use crate::optimize::{GbnParams, PairForces, PcfMatchError, Target, TorusGrid, gbn_forces};
+use crate::optimize::{GbnParams, OptimizeError, PairForces, PcfMatchError, Target, TorusGrid, gbn_forces};
 use crate::sampling::{Transition, between_columns, dither};
 use crate::tiling::RuleLibrary;
 use crate::tiling::traverse::TraverseError;
@@ -188,6 +188,17 @@ pub struct BakeParams {
     /// columns keeps more of each one's cancellation. Columns then depend on the ones below,
     /// as with the lattice guard.
     pub warm_start: bool,
+    /// Start each column's entries from the GBN optimizer's own output over the window
+    /// ([`super::noise_start`]) instead of the children's centroids (or the `--from`
+    /// table's entries): the descent then begins from an amorphous pattern, not from the
+    /// children's hex lattice, whose order it otherwise keeps. Column 36 of the default
+    /// tiling, σ 0.55 (N = 4096, 30 windows): largest deviation from the optimizer's radial
+    /// curve 0.26 against 0.34 for the shipped column; P_low 0.017 against 0.008. Entries the
+    /// window does not show keep their start (the coarse stage's); the coarse stage itself
+    /// starts from the centroids. The GBN set costs about as much as the column's descent
+    /// (1.4 million points, ≈ 5 minutes at column 36 with 20 000 parents). Not with
+    /// `warm_start`.
+    pub gbn_start: bool,
     /// The sampler's [`Transition`] the fractional ranges of `between` are optimized for (and
     /// the table is meant to be sampled with): [`Transition::Blend`] puts every parent at the
     /// same mix of the two columns, [`Transition::PerParent`] each parent wholly in one
@@ -218,6 +229,7 @@ impl BakeParams {
             between: 0,
             between_weight: 1.0,
             warm_start: false,
+            gbn_start: false,
             transition: Transition::Blend,
             seed,
         }
@@ -270,6 +282,9 @@ impl BakeParams {
         }
         if self.warm_start {
             line.push_str(" warm_start=1");
+        }
+        if self.gbn_start {
+            line.push_str(" gbn_start=1");
         }
         if self.transition == Transition::PerParent {
             line.push_str(" transition=per-parent");
@@ -396,6 +411,9 @@ pub enum BakeError {
     /// The spectrum target cannot be matched.
     #[error(transparent)]
     Target(#[from] PcfMatchError),
+    /// The GBN start ([`BakeParams::gbn_start`]) could not be computed.
+    #[error("bake GBN start: {0}")]
+    Start(OptimizeError),
     /// Cancelled by the caller.
     #[error("bake cancelled")]
     Cancelled,
@@ -469,6 +487,7 @@ fn bake_over(
         parents: (params.parents / 10).max(COARSE_MIN_PARENTS),
         min_points: 0,
         lattice_generations: 0,
+        gbn_start: false,
         ..*params
     };
     let coarse_work = work_of(columns, &coarse_params);
@@ -524,7 +543,24 @@ const COARSE_MIN_PARENTS: usize = 4_000;
 
 /// Point-iterations of a bake of `columns` (r points per parent in column r).
 fn work_of(columns: &[usize], params: &BakeParams) -> u64 {
-    columns.iter().map(|&r| work_per_iteration(r, params) * params.iterations as u64).sum()
+    columns
+        .iter()
+        .map(|&r| work_per_iteration(r, params) * params.iterations as u64 + start_work(r, params))
+        .sum()
+}
+
+/// The work of column `column`'s GBN start ([`BakeParams::gbn_start`]; 0 without it), in
+/// the descent's point-iterations: the GBN set covers the square around the window, about
+/// twice the window's points (the window is a square of the unit frame, turned in the
+/// lattice's), for the optimizer's iterations, each about 2.3 times a descent's per point
+/// (measured at column 36, 20 000 parents: 290 s for 1.4 million points, 66 s for the 200
+/// iterations of 720 000).
+fn start_work(column: usize, params: &BakeParams) -> u64 {
+    if !params.gbn_start {
+        return 0;
+    }
+    let points = 2 * column * params.parents_for(column);
+    (points * GbnParams::default().iterations * 23 / 10) as u64
 }
 
 /// Points one descent step of column `column` moves: the column's, and for column ≥ 2 those
@@ -603,6 +639,17 @@ pub fn bake_columns(
         } else {
             (0..rows * column).map(|s| table[slot(s)]).collect()
         };
+        if params.gbn_start {
+            let matched = super::noise_start::gbn_start(window, column, &column_starts, reach, params.seed)
+                .map_err(BakeError::Start)?;
+            for (offset, m) in column_offsets.iter_mut().zip(matched) {
+                if let Some(m) = m {
+                    *offset = m;
+                }
+            }
+            done += start_work(column, params);
+            progress(&Progress { column, done, total });
+        }
         let space = (&column_starts[..], reach);
         let per_iteration = work_per_iteration(column, params);
         // The column below as it stands now (re-baked first when in `columns`: ascending
@@ -724,6 +771,9 @@ pub fn check_params(params: &BakeParams, objective: &Objective) -> Result<(), Ba
             1.0,
             "0 with a measured pair correlation (it has no reference spectrum)",
         );
+    }
+    if params.gbn_start && params.warm_start {
+        return bad("gbn_start", 1.0, "0 with warm_start (both choose where a column starts)");
     }
     if !(params.between_weight.is_finite() && params.between_weight > 0.0 && params.between_weight <= 16.0) {
         return bad("between_weight", params.between_weight, "in (0, 16]");

@@ -6,6 +6,7 @@
 //! - [`file`](mod@file): the versioned, checksummed table file.
 //! - [`window`]: patches of the tiling the bake optimizes.
 //! - [`bake`](mod@bake): the tied-parameter optimization that fills a table.
+//! - [`noise_start`]: starting a bake from the GBN optimizer's output instead of a lattice.
 //! - [`peaks`]: keeping a bake from crystallizing (spurious spectral peaks).
 //! - [`lattice_guard`]: keeping a bake's points off the tiling's own hex lattices.
 //! - [`eval`]: measuring a table in uniform windows of the sampler.
@@ -17,6 +18,7 @@ pub mod file;
 pub mod kernel_width;
 pub mod key;
 pub mod lattice_guard;
+pub mod noise_start;
 pub mod peaks;
 pub mod shipped;
 pub mod table;

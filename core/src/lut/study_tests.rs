@@ -67,8 +67,10 @@ fn measure_bake() {
     let gbn_pairs = |step: f64| {
         let sets = gbn_reference(4096, 10, 200);
         let refs: Vec<&[crate::DVec2]> = sets.iter().map(Vec::as_slice).collect();
-        let pc = crate::spectrum::pair_correlation(&refs, 5.0 / 64.0, 200).unwrap();
-        Objective::MatchPairs { s: pc.r_times_sqrt_n(), g: pc.g.clone(), cutoff: env("CUTOFF", 4.0), step }
+        let cutoff = env("CUTOFF", 4.0);
+        let reach = (cutoff + 1.0_f64).max(5.0);
+        let pc = crate::spectrum::pair_correlation(&refs, reach / 64.0, (40.0 * reach) as usize).unwrap();
+        Objective::MatchPairs { s: pc.r_times_sqrt_n(), g: pc.g.clone(), cutoff, step }
     };
     let objective = match std::env::var("TARGET") {
         Ok(t) if t == "gbnpairs" => gbn_pairs(env("STEP", 0.1)),
@@ -234,4 +236,88 @@ fn rewrite_table() {
     assert_eq!(read_lut(std::path::Path::new(&to), lib).unwrap(), lut);
     let len = |p: &str| std::fs::metadata(p).unwrap().len();
     eprintln!("{from} ({} bytes) -> {to} ({} bytes)", len(&from), len(&to));
+}
+
+/// `cargo test --release -p trihex --lib measure_in_sample -- --ignored --nocapture` with
+/// `LOAD=FILE.thl` (default: the shipped `blue`): column `COLUMN` (default 36) in windows of
+/// about 4096 points tiled over the interior of its bake window (`PARENTS`, default 20 000,
+/// root seed `SEED`, default 1: the points the bake saw) against as many of the measurement's
+/// windows (root seeds 1000 on: points it did not see), with the radial curves. The shipped
+/// `blue` at r = 36 before the GBN start: peak 4.56 and deviation 0.85 in its bake window,
+/// 3.99 and 0.35 outside it (144 windows each), the fine key's rows being seen once or twice
+/// per window.
+#[test]
+#[ignore]
+fn measure_in_sample() {
+    use crate::DVec2;
+    use crate::density::Procedural;
+    use crate::sampling::{Amount, Request, Threshold};
+    use crate::tiling::traverse::{Rect, tiles_per_unit_square};
+    let lib = library(LibraryKey::default()).unwrap();
+    let loaded;
+    let lut: &OffsetLut = match std::env::var("LOAD") {
+        Ok(path) => {
+            loaded = read_lut(std::path::Path::new(&path), lib).unwrap();
+            &loaded
+        }
+        Err(_) => super::shipped::load("blue", lib).unwrap(),
+    };
+    let column: u32 = env("COLUMN", 36);
+    let parents: f64 = env("PARENTS", 20000.0);
+    let seed: u64 = env("SEED", 1);
+    let (lambda, m) = (lib.subdivision().lambda(), lib.shapes().polyhexes().cell_count());
+    let mut level = 1;
+    while (parents / tiles_per_unit_square(lambda, m, level)).sqrt() > 0.6 {
+        level += 1;
+    }
+    let tpu = tiles_per_unit_square(lambda, m, level);
+    let side = (parents / tpu).sqrt();
+    let inner = side - 2.0 * 4.5 / tpu.sqrt();
+    let w = (4096.0 / (f64::from(column) * tpu)).sqrt();
+    let per = (inner / w).floor() as usize;
+    let sampler = Sampler::new(lib).unwrap();
+    let mut sets = Vec::new();
+    for i in 0..per {
+        for j in 0..per {
+            let min = DVec2::splat(0.5 - inner / 2.0) + DVec2::new(i as f64, j as f64) * w;
+            let request = Request {
+                amount: Amount::Scale(f64::from(column) * tpu * (1.0 + 1e-12)),
+                region: Some(Rect::square(min, w).unwrap()),
+                threshold: Threshold::ParentMean,
+                transition: None,
+                seed,
+                max_level: None,
+            };
+            let out = sampler.sample(&Procedural::Constant(1.0), lut, &request).unwrap();
+            sets.push(
+                out.samples
+                    .iter()
+                    .map(|p| ((p.position - min) / w).clamp(DVec2::ZERO, DVec2::splat(1.0 - 1e-12)))
+                    .collect::<Vec<_>>(),
+            );
+        }
+    }
+    let reference = quality(0, &gbn_reference(4096, 20, 100), 3.0);
+    let q = quality(column, &sets, 3.0);
+    eprint!(
+        "in-sample r={column} windows {} n {:.0}: p_low {:.4} peak {:.2}@{:.3} dev {:.2}",
+        sets.len(),
+        q.n,
+        q.p_low,
+        q.peak,
+        q.peak_at,
+        max_radial_deviation(&q.radial, &reference.radial, 2.5)
+    );
+    print_curves(&q.radial, &reference.radial);
+    let out = uniform_windows(&sampler, lut, column, 4096, sets.len(), 1000).unwrap();
+    let q = quality(column, &out, 3.0);
+    eprint!(
+        "out-of-sample r={column} windows {}: p_low {:.4} peak {:.2}@{:.3} dev {:.2}",
+        out.len(),
+        q.p_low,
+        q.peak,
+        q.peak_at,
+        max_radial_deviation(&q.radial, &reference.radial, 2.5)
+    );
+    print_curves(&q.radial, &reference.radial);
 }

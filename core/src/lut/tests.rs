@@ -297,6 +297,38 @@ fn warm_started_columns_start_from_the_column_below() {
     ));
 }
 
+/// A GBN-started column bakes the same for one thread and all, differs from the bake from
+/// the centroids (control: that bake is the same as a second run of it), is recorded in the
+/// metadata, and is refused with the warm start, which also chooses the start. What the start
+/// itself holds is `noise_start`'s test.
+#[test]
+fn gbn_started_columns_bake_deterministically_and_are_recorded() {
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    let start = initial_offsets(lib(), KeyDesign::Shape);
+    let run = |params: &BakeParams| {
+        bake_columns(
+            lib(),
+            KeyDesign::Shape,
+            &objective,
+            params,
+            &[20],
+            start.clone(),
+            &AtomicBool::new(false),
+            |_| {},
+        )
+    };
+    let gbn = BakeParams { gbn_start: true, ..tiny_params() };
+    let baked = run(&gbn).unwrap();
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&gbn).unwrap());
+    assert!(one == baked, "one thread and all threads bake the same entries");
+    let cold = run(&tiny_params()).unwrap();
+    assert!(cold == run(&tiny_params()).unwrap(), "control: the centroid start repeats");
+    assert!(baked != cold, "the GBN start changes the bake");
+    assert!(gbn.describe().ends_with(" gbn_start=1") && !tiny_params().describe().contains("gbn_start"));
+    let both = BakeParams { warm_start: true, ..gbn };
+    assert!(matches!(run(&both), Err(BakeError::Parameter { name: "gbn_start", .. })));
+}
+
 /// The reference of a relative lattice target: a spectrum target's own curve, and for GBN
 /// the optimizer's blue-noise curve (its peak near √n, almost no power below half of it).
 /// Control: a measured pair correlation has none.
