@@ -191,9 +191,10 @@ pub struct BakeParams {
     /// Start each column's entries from the GBN optimizer's own output over the window
     /// ([`super::noise_start`]) instead of the children's centroids (or the `--from`
     /// table's entries): the descent then begins from an amorphous pattern, not from the
-    /// children's hex lattice, whose order it otherwise keeps. Column 36 of the default
-    /// tiling, σ 0.55 (N = 4096, 30 windows): largest deviation from the optimizer's radial
-    /// curve 0.26 against 0.34 for the shipped column; P_low 0.017 against 0.008. Entries the
+    /// children's hex lattice, whose order it otherwise keeps. Column 36 of the shipped `blue`
+    /// (σ 0.55, N = 4096): largest deviation from the optimizer's radial curve 0.25 against
+    /// 0.31 from the centroids on the protocol's 10 windows, 0.25 against 0.29 on 30 others;
+    /// P_low 0.016–0.019 against 0.008 (README, "Column 36 from a GBN start"). Entries the
     /// window does not show keep their start (the coarse stage's); the coarse stage itself
     /// starts from the centroids. The GBN set costs about as much as the column's descent
     /// (1.4 million points, ≈ 5 minutes at column 36 with 20 000 parents). Not with

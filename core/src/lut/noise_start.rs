@@ -1,8 +1,8 @@
 //! Starting a column's bake from a Gaussian-blue-noise point set ([`BakeParams::gbn_start`]).
 //!
 //! A bake normally starts every entry at its child's centroid: the window's points then sit
-//! on the children's hex lattice, and the descent keeps much of that order (column 36 of the
-//! shipped `blue`, N = 4096 windows: its radial peak is narrower than the GBN optimizer's, too
+//! on the children's hex lattice, and the descent keeps much of that order (column 36 of `blue`
+//! as first baked, N = 4096 windows: its radial peak was narrower than the GBN optimizer's, too
 //! high at 1.02 √N and too low at 1.11 √N). Here the window is first covered by the GBN
 //! optimizer's own output at the column's density, each point of the column (every parent's
 //! `column` lowest-ranked children) takes the nearest free GBN point near its start, in a

@@ -123,8 +123,8 @@ fn blue_table_meets_the_blue_noise_targets_at_r1_and_r18_and_centroids_do_not() 
     assert!(!blue_failures(&column_quality(&centroids, 18), &reference, true).is_empty());
 }
 
-/// P_low and the radial peak at every rank range of the issue (measured: P_low 0.0082–0.0123,
-/// peaks 3.74–3.91 at r = 1, 9, 18, 27, 36).
+/// P_low and the radial peak at every rank range of the issue (measured: P_low 0.0086–0.0160,
+/// peaks 3.74–3.96 at r = 1, 9, 18, 27, 36).
 #[test]
 #[ignore = "minutes: every rank range"]
 fn blue_table_meets_the_low_frequency_and_peak_targets_at_every_rank_range() {
@@ -137,7 +137,7 @@ fn blue_table_meets_the_low_frequency_and_peak_targets_at_every_rank_range() {
 }
 
 #[test]
-#[ignore = "minutes, and open: r = 36 deviates 0.31 (kernel widths 0.58-0.62 tried: 0.31-0.46)"]
+#[ignore = "minutes: every rank range (measured: deviations 0.25-0.28, r = 36 0.25 since its GBN start)"]
 fn blue_table_meets_the_blue_noise_targets_at_every_rank_range() {
     let reference_sets = gbn_sets();
     let reference = quality(0, &reference_sets, 3.0);
