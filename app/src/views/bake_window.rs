@@ -62,6 +62,8 @@ pub struct BakeWindow {
     /// Parents of the window the lattice guard takes its classes from
     /// (`--lattice-class-parents`).
     pub lattice_class_parents: usize,
+    /// Start each column from the GBN optimizer's own output over the window (`--gbn-start`).
+    pub gbn_start: bool,
     /// Where the table goes.
     pub path: String,
     running: Option<Running>,
@@ -94,6 +96,7 @@ impl BakeWindow {
             lattice_step: quick.lattice_step,
             lattice_halfway: quick.lattice_halfway,
             lattice_class_parents: quick.lattice_class_parents,
+            gbn_start: quick.gbn_start,
             path: "baked.thl".to_string(),
             running: None,
             message: None,
@@ -104,6 +107,24 @@ impl BakeWindow {
     /// Whether a bake is running.
     pub fn is_running(&self) -> bool {
         self.running.is_some()
+    }
+
+    /// The bake's parameters from the fields (unchecked): at least ten points per parent in
+    /// every column's window, as the quick and full presets.
+    fn params(&self) -> BakeParams {
+        BakeParams {
+            parents: self.parents,
+            min_points: self.parents.saturating_mul(10),
+            iterations: self.iterations,
+            lattice_generations: self.lattice_guard,
+            lattice_target: self.lattice_target,
+            lattice_relative: self.lattice_relative,
+            lattice_step: self.lattice_step,
+            lattice_halfway: self.lattice_halfway,
+            lattice_class_parents: self.lattice_class_parents,
+            gbn_start: self.gbn_start,
+            ..BakeParams::quick(self.seed)
+        }
     }
 
     /// Checks the fields and starts the bake on its own thread.
@@ -122,19 +143,7 @@ impl BakeWindow {
         }
         let sigma = Some(self.gbn_sigma.trim()).filter(|s| !s.is_empty());
         let objective = crate::cli::bake::objective(&target, sigma, "kernel width")?;
-        // At least ten points per parent in every column's window, as the quick and full presets.
-        let params = BakeParams {
-            parents: self.parents,
-            min_points: self.parents.saturating_mul(10),
-            iterations: self.iterations,
-            lattice_generations: self.lattice_guard,
-            lattice_target: self.lattice_target,
-            lattice_relative: self.lattice_relative,
-            lattice_step: self.lattice_step,
-            lattice_halfway: self.lattice_halfway,
-            lattice_class_parents: self.lattice_class_parents,
-            ..BakeParams::quick(self.seed)
-        };
+        let params = self.params();
         check_params(&params, &objective)?;
         let meta = bake_meta(&target, &objective, &params, self.key, env!("CARGO_PKG_VERSION"));
         let cancel = Arc::new(AtomicBool::new(false));
@@ -240,6 +249,13 @@ impl BakeWindow {
                         "gbn only: the GBN kernel width in mean spacings, or COLUMN:SIGMA knots \
                          (e.g. 1:0.5,9:0.56,36:0.6); empty: the optimizer's own",
                     );
+                ui.end_row();
+                ui.label("Start");
+                ui.checkbox(&mut self.gbn_start, "from GBN points").on_hover_text(
+                    "start each column from the GBN optimizer's own output over the window instead of the \
+                     children's centroids: a radial peak closer to the optimizer's, more low-frequency power; \
+                     costs about a second descent per column",
+                );
                 ui.end_row();
                 ui.label("Lattice guard");
                 ui.horizontal(|ui| {
@@ -452,6 +468,22 @@ mod tests {
             assert!(wait_for_label(&mut h, expected).is_some(), "{target} {sigma}");
         }
         assert!(!path.exists(), "nothing written by a refused bake");
+    }
+
+    /// The start checkbox reaches the bake's parameters and metadata as `trihex bake
+    /// --gbn-start` does (control: unchecked, the default, it does not). Not baked here: a GBN
+    /// set per column takes about a minute even for a small window.
+    #[test]
+    fn the_gbn_start_checkbox_reaches_the_bake() {
+        let mut h = harness(BakeWindow { target: "gbn".into(), ..BakeWindow::new() });
+        let describe = |w: &BakeWindow| w.params().describe();
+        assert!(!h.state().window.params().gbn_start && !describe(&h.state().window).contains("gbn_start"));
+        h.get_by_label("from GBN points").click();
+        h.run_steps(2);
+        assert!(h.state().window.params().gbn_start);
+        assert!(describe(&h.state().window).ends_with(" gbn_start=1"));
+        let objective = crate::cli::bake::objective(&Target::Gbn, None, "kernel width").unwrap();
+        assert!(check_params(&h.state().window.params(), &objective).is_ok());
     }
 
     #[test]
