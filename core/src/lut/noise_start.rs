@@ -22,7 +22,7 @@ use crate::seed::splitmix64;
 /// point that finds none keeps its entry's current value.
 const SEARCH_CELLS: usize = 2;
 
-/// Per slot of `column` (row · `column` + rank, `rows` rows), the mean over the window's
+/// Per slot of `column` (row · `column` + rank, as `starts`), the mean over the window's
 /// instances of the offset that puts the point on its matched GBN point, within ±`reach`
 /// per axis of its start (`starts`, same slots); None for a slot the window does not show or
 /// whose instances found no free GBN point. A pure function of the window, column and seed.

@@ -30,6 +30,14 @@ fn print_curves(measured: &crate::spectrum::RadialSpectrum, reference: &crate::s
     eprintln!();
 }
 
+/// The table of `LOAD=FILE.thl`, or the shipped `blue` without it.
+fn table_from_env(lib: &'static crate::tiling::RuleLibrary) -> std::borrow::Cow<'static, OffsetLut> {
+    match std::env::var("LOAD") {
+        Ok(path) => std::borrow::Cow::Owned(read_lut(std::path::Path::new(&path), lib).unwrap()),
+        Err(_) => std::borrow::Cow::Borrowed(super::shipped::load("blue", lib).unwrap()),
+    }
+}
+
 fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
@@ -189,14 +197,8 @@ fn measure_bake() {
 #[ignore]
 fn measure_table() {
     let lib = library(LibraryKey::default()).unwrap();
-    let loaded;
-    let lut: &OffsetLut = match std::env::var("LOAD") {
-        Ok(path) => {
-            loaded = read_lut(std::path::Path::new(&path), lib).unwrap();
-            &loaded
-        }
-        Err(_) => super::shipped::load("blue", lib).unwrap(),
-    };
+    let table = table_from_env(lib);
+    let lut: &OffsetLut = &table;
     let columns: Vec<u32> = std::env::var("COLUMNS")
         .map(|c| c.split(',').map(|v| v.parse().unwrap()).collect())
         .unwrap_or(vec![1, 9, 18, 27, 36]);
@@ -254,14 +256,8 @@ fn measure_in_sample() {
     use crate::sampling::{Amount, Request, Threshold};
     use crate::tiling::traverse::{Rect, tiles_per_unit_square};
     let lib = library(LibraryKey::default()).unwrap();
-    let loaded;
-    let lut: &OffsetLut = match std::env::var("LOAD") {
-        Ok(path) => {
-            loaded = read_lut(std::path::Path::new(&path), lib).unwrap();
-            &loaded
-        }
-        Err(_) => super::shipped::load("blue", lib).unwrap(),
-    };
+    let table = table_from_env(lib);
+    let lut: &OffsetLut = &table;
     let column: u32 = env("COLUMN", 36);
     let parents: f64 = env("PARENTS", 20000.0);
     let seed: u64 = env("SEED", 1);

@@ -27,6 +27,13 @@ fn tiny_params() -> BakeParams {
     }
 }
 
+/// A GBN bake (the target's default objective) of `columns` with the shape key, from
+/// `table`, never cancelled.
+fn bake_shape(params: &BakeParams, columns: &[usize], table: Vec<DVec2>) -> Result<Vec<DVec2>, BakeError> {
+    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
+    bake_columns(lib(), KeyDesign::Shape, &objective, params, columns, table, &AtomicBool::new(false), |_| {})
+}
+
 fn tiny_meta() -> LutMeta {
     LutMeta {
         target: "gbn".into(),
@@ -106,21 +113,8 @@ fn a_quick_bake_is_reproducible_byte_for_byte_for_any_thread_count() {
 /// differ without it).
 #[test]
 fn columns_bake_independently_and_min_points_changes_only_the_low_columns() {
-    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
     let start = initial_offsets(lib(), KeyDesign::Shape);
-    let run = |params: &BakeParams, columns: &[usize]| {
-        bake_columns(
-            lib(),
-            KeyDesign::Shape,
-            &objective,
-            params,
-            columns,
-            start.clone(),
-            &AtomicBool::new(false),
-            |_| {},
-        )
-        .unwrap()
-    };
+    let run = |params: &BakeParams, columns: &[usize]| bake_shape(params, columns, start.clone()).unwrap();
     let params = tiny_params();
     let all: Vec<usize> = (1..37).collect();
     let whole = run(&params, &all);
@@ -154,21 +148,8 @@ fn columns_bake_independently_and_min_points_changes_only_the_low_columns() {
 /// The same for a bake of fractional rank ranges (`between`).
 #[test]
 fn guarded_and_fractional_bakes_are_reproducible_and_act() {
-    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
     let start = initial_offsets(lib(), KeyDesign::Shape);
-    let run = |params: &BakeParams| {
-        bake_columns(
-            lib(),
-            KeyDesign::Shape,
-            &objective,
-            params,
-            &[3, 20],
-            start.clone(),
-            &AtomicBool::new(false),
-            |_| {},
-        )
-        .unwrap()
-    };
+    let run = |params: &BakeParams| bake_shape(params, &[3, 20], start.clone()).unwrap();
     let plain = run(&tiny_params());
     let mut tables = Vec::new();
     // Each option: its parameters, the end of their metadata line, and the word that the
@@ -235,19 +216,7 @@ fn warm_started_columns_start_from_the_column_below() {
             chunk[super::table::entry(3, i)] = DVec2::new(0.1 * (row % 5) as f64, -0.07 * i as f64);
         }
     }
-    let run = |params: &BakeParams, table: &[DVec2]| {
-        bake_columns(
-            lib(),
-            KeyDesign::Shape,
-            &objective,
-            params,
-            &[2, 3],
-            table.to_vec(),
-            &AtomicBool::new(false),
-            |_| {},
-        )
-        .unwrap()
-    };
+    let run = |params: &BakeParams, table: &[DVec2]| bake_shape(params, &[2, 3], table.to_vec()).unwrap();
     let warm = BakeParams { warm_start: true, ..tiny_params() };
     let from_start = run(&warm, &start);
     assert!(run(&warm, &scrambled) == from_start, "the warm start does not read column 3's own entries");
@@ -303,20 +272,8 @@ fn warm_started_columns_start_from_the_column_below() {
 /// itself holds is `noise_start`'s test.
 #[test]
 fn gbn_started_columns_bake_deterministically_and_are_recorded() {
-    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
     let start = initial_offsets(lib(), KeyDesign::Shape);
-    let run = |params: &BakeParams| {
-        bake_columns(
-            lib(),
-            KeyDesign::Shape,
-            &objective,
-            params,
-            &[20],
-            start.clone(),
-            &AtomicBool::new(false),
-            |_| {},
-        )
-    };
+    let run = |params: &BakeParams| bake_shape(params, &[20], start.clone());
     let gbn = BakeParams { gbn_start: true, ..tiny_params() };
     let baked = run(&gbn).unwrap();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&gbn).unwrap());
@@ -432,21 +389,10 @@ fn the_initial_table_is_the_centroid_table() {
 /// almost no low-frequency power, through the unbaked table (control) it has the centroids'.
 #[test]
 fn baking_removes_low_frequency_power_and_zero_iterations_does_not() {
-    let objective = Objective::for_target(&crate::optimize::Target::Gbn);
     let run = |iterations| {
         let params = BakeParams { iterations, ..BakeParams::quick(2) };
         let start = initial_offsets(lib(), KeyDesign::Shape);
-        let t = bake_columns(
-            lib(),
-            KeyDesign::Shape,
-            &objective,
-            &params,
-            &[9],
-            start,
-            &AtomicBool::new(false),
-            |_| {},
-        )
-        .unwrap();
+        let t = bake_shape(&params, &[9], start).unwrap();
         let lut = OffsetLut::from_offsets(lib(), KeyDesign::Shape, &t, LutMeta::default()).unwrap();
         let sampler = Sampler::new(lib()).unwrap();
         quality(9, &uniform_windows(&sampler, &lut, 9, 1024, 3, 11).unwrap(), 2.0)
