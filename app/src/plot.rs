@@ -198,3 +198,138 @@ pub fn amplitude_png(
     trihex::atomic_write::write_atomically(path, |f| std::io::Write::write_all(f, &encoded))?;
     Ok(())
 }
+
+/// Size of the quality-sweep plot in pixels.
+const SIZE_QUALITY: (u32, u32) = (1400, 1200);
+
+/// One panel of [`quality_png`]: a figure of the rows, its target line, whether it is drawn on
+/// a log scale.
+struct QualityPanel {
+    title: &'static str,
+    value: fn(&trihex::lut::sweep::SweepRow) -> Option<f64>,
+    log: bool,
+}
+
+/// Plots a quality sweep (`trihex quality`): six panels against N (log axis) or ρ (`by_rho`),
+/// the table `name` in black, `none` in grey, each target as a red line (the 2D peak's is 1.3×
+/// the GBN optimizer's own, scaled as 1/√N), written as a PNG at `path` (through a temporary
+/// file).
+pub fn quality_png(
+    path: &Path,
+    title: &str,
+    rows: &[trihex::lut::sweep::SweepRow],
+    name: &str,
+    reference: &trihex::lut::sweep::GbnReference,
+    targets: &trihex::lut::sweep::BlueTargets,
+    by_rho: bool,
+) -> Result<()> {
+    use trihex::lut::sweep::SweepRow;
+    register_font();
+    let (w, h) = SIZE_QUALITY;
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    // By ρ, the x of a row is its count over the first count's (ρ = 1 at the sweep's level),
+    // so ρ = λ stays λ rather than 1 of the level below.
+    let first = rows.iter().map(|r| r.n_requested).min().unwrap_or(1).max(1) as f64;
+    let x_of = |r: &SweepRow| if by_rho { r.n_requested as f64 / first } else { r.n_requested as f64 };
+    let panels = [
+        QualityPanel { title: "P_low (f < 0.5√N)", value: |r| Some(r.p_low), log: true },
+        QualityPanel { title: "radial peak", value: |r| Some(r.peak), log: false },
+        QualityPanel {
+            title: "nearest neighbour / d_max: p1 (solid), min (dashed)",
+            value: |r| Some(r.nn_p1),
+            log: false,
+        },
+        QualityPanel { title: "largest 2D peak |F|/N", value: |r| Some(r.peak_2d), log: true },
+        QualityPanel {
+            title: "largest 2D peak off the ring",
+            value: |r| Some(r.peak_2d_off_ring),
+            log: true,
+        },
+        QualityPanel { title: "mean anisotropy (dB, N ≥ 10⁵)", value: |r| r.aniso_mean_db, log: false },
+    ];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, SIZE_QUALITY).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(&format!("Quality sweep: {title}"), (FONT, 24))?;
+        let areas = root.split_evenly((3, 2));
+        let xs: Vec<f64> = rows.iter().map(x_of).collect();
+        let (x0, x1) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        let (x0, x1) = if x0 < x1 { (x0, x1) } else { (x0 * 0.9, x0 * 1.1 + 1.0) };
+        let grey = RGBColor(150, 150, 150);
+        let red = RGBColor(214, 39, 40);
+        for (i, (panel, area)) in panels.iter().zip(areas.iter()).enumerate() {
+            let series = |table: &str, value: fn(&SweepRow) -> Option<f64>| -> Vec<(f64, f64)> {
+                rows.iter()
+                    .filter(|r| r.table == table)
+                    .filter_map(|r| {
+                        value(r).filter(|v| v.is_finite() && (!panel.log || *v > 0.0)).map(|v| (x_of(r), v))
+                    })
+                    .collect()
+            };
+            let mine = series(name, panel.value);
+            let none = if name == "none" { Vec::new() } else { series("none", panel.value) };
+            // Target lines: (value at each x, dashed?) pairs.
+            let target: Vec<(f64, f64)> = match i {
+                0 => vec![(x0, targets.p_low_max), (x1, targets.p_low_max)],
+                1 => vec![(x0, targets.peak_min), (x1, targets.peak_min)],
+                2 => vec![(x0, targets.nn_p1_min), (x1, targets.nn_p1_min)],
+                3 => rows
+                    .iter()
+                    .filter(|r| r.table == name)
+                    .map(|r| (x_of(r), targets.peak_2d_ratio_max * reference.peak_2d_at(r.n)))
+                    .collect(),
+                4 => vec![(x0, targets.off_ring_max), (x1, targets.off_ring_max)],
+                _ => vec![(x0, targets.aniso_max_db), (x1, targets.aniso_max_db)],
+            };
+            let mins = if i == 2 { series(name, |r| Some(r.nn_min)) } else { Vec::new() };
+            let all = mine.iter().chain(&none).chain(&target).chain(&mins).map(|p| p.1);
+            let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (0.0, 1.0) };
+            let mut chart = ChartBuilder::on(area);
+            chart.caption(panel.title, (FONT, 18)).margin(10).x_label_area_size(34).y_label_area_size(60);
+            let x_desc = if by_rho { "ρ (samples per parent tile)" } else { "N" };
+            macro_rules! draw {
+                ($chart:expr) => {{
+                    let mut c = $chart;
+                    c.configure_mesh().x_desc(x_desc).label_style((FONT, 13)).draw()?;
+                    c.draw_series(LineSeries::new(target.clone(), red.stroke_width(2)))?;
+                    if !none.is_empty() {
+                        c.draw_series(LineSeries::new(none.clone(), grey.stroke_width(2)))?;
+                    }
+                    c.draw_series(LineSeries::new(mine.clone(), BLACK.stroke_width(2)))?;
+                    c.draw_series(mine.iter().map(|&p| Circle::new(p, 2, BLACK.filled())))?;
+                    if !mins.is_empty() {
+                        c.draw_series(DashedLineSeries::new(mins.clone(), 6, 4, BLACK.stroke_width(1)))?;
+                        c.draw_series(LineSeries::new(
+                            vec![(x0, targets.nn_min_min), (x1, targets.nn_min_min)],
+                            red.stroke_width(1),
+                        ))?;
+                    }
+                }};
+            }
+            match (by_rho, panel.log) {
+                (false, true) => draw!(chart.build_cartesian_2d(
+                    (x0..x1).log_scale(),
+                    ((lo * 0.8).max(1e-6)..hi * 1.25).log_scale()
+                )?),
+                (false, false) => {
+                    let pad = 0.06 * (hi - lo);
+                    draw!(chart.build_cartesian_2d((x0..x1).log_scale(), (lo - pad)..(hi + pad))?)
+                }
+                (true, true) => {
+                    draw!(chart.build_cartesian_2d(x0..x1, ((lo * 0.8).max(1e-6)..hi * 1.25).log_scale())?)
+                }
+                (true, false) => {
+                    let pad = 0.06 * (hi - lo);
+                    draw!(chart.build_cartesian_2d(x0..x1, (lo - pad)..(hi + pad))?)
+                }
+            }
+        }
+        root.present()?;
+    }
+    let img = image::RgbImage::from_raw(w, h, buf).context("plot buffer has the wrong size")?;
+    let mut encoded = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut encoded), image::ImageFormat::Png)?;
+    trihex::atomic_write::write_atomically(path, |f| std::io::Write::write_all(f, &encoded))?;
+    Ok(())
+}

@@ -26,6 +26,8 @@ pub enum TransitionArg {
     /// Each parent passes from one column to the next near its own dither: fewer lattice
     /// peaks between columns with a lattice-guarded table, more low-frequency power.
     PerParent,
+    /// Every parent reads the upper column alone, the rank that column adds in some parents.
+    Upper,
 }
 
 impl TransitionArg {
@@ -34,6 +36,7 @@ impl TransitionArg {
         match self {
             TransitionArg::Blend => Transition::Blend,
             TransitionArg::PerParent => Transition::PerParent,
+            TransitionArg::Upper => Transition::Upper,
         }
     }
 }

@@ -14,6 +14,7 @@ pub(crate) mod lut_args;
 mod optimize;
 pub(crate) mod output;
 mod outputs;
+mod quality;
 mod sample;
 mod spectrum;
 mod stats;
@@ -57,6 +58,8 @@ pub enum Command {
     Bake(bake::Args),
     /// Runs one point-set optimizer alone from white noise (gbn, lloyd, or a spectrum target).
     Optimize(optimize::Args),
+    /// A table's spectrum over a sweep of counts of the uniform square, against no table.
+    Quality(quality::Args),
 }
 
 /// Runs one subcommand.
@@ -73,6 +76,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Bench(args) => bench::run(&args),
         Command::Bake(args) => bake::run(&args),
         Command::Optimize(args) => optimize::run(&args),
+        Command::Quality(args) => quality::run(&args),
     }
 }
 

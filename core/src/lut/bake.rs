@@ -287,8 +287,10 @@ impl BakeParams {
         if self.gbn_start {
             line.push_str(" gbn_start=1");
         }
-        if self.transition == Transition::PerParent {
-            line.push_str(" transition=per-parent");
+        match self.transition {
+            Transition::Blend => {}
+            Transition::PerParent => line.push_str(" transition=per-parent"),
+            Transition::Upper => line.push_str(" transition=upper"),
         }
         line
     }
@@ -568,7 +570,8 @@ fn start_work(column: usize, params: &BakeParams) -> u64 {
 /// of its [`BakeParams::between`] fractional ranges (c − 1 + f points per parent, f averaging
 /// ½).
 fn work_per_iteration(column: usize, params: &BakeParams) -> u64 {
-    let between = if column > 1 { params.between as usize * (2 * column - 1) } else { 0 };
+    let ranges = fractional_ranges(params.between, params.transition).len();
+    let between = if column > 1 { ranges * (2 * column - 1) } else { 0 };
     ((2 * column + between) * params.parents_for(column) / 2) as u64
 }
 
@@ -862,6 +865,22 @@ impl Forces {
     }
 }
 
+/// The fractions f of the fractional rank ranges c − 1 + f that [`BakeParams::between`] = `k`
+/// optimizes with column c: k/(K + 1) for k = 1 … K, and with [`Transition::Upper`] also
+/// [`UPPER_FIRST_FRACTION`], just above c − 1. Upper samples every ρ ∈ (c − 1, c] from column
+/// c alone, so near c − 1 that column stands without its last rank in nearly every parent,
+/// a configuration the others leave unoptimized (measured with the shipped `blue`, which no
+/// bake thinned: P_low 0.21 at ρ = 1⁺, 0.15 at 4⁺).
+pub fn fractional_ranges(between: u32, transition: Transition) -> Vec<f64> {
+    let first = (transition == Transition::Upper && between > 0).then_some(UPPER_FIRST_FRACTION);
+    first.into_iter().chain((1..=between).map(|k| f64::from(k) / f64::from(between + 1))).collect()
+}
+
+/// The fraction just above a whole rank range that [`fractional_ranges`] adds for
+/// [`Transition::Upper`]: below every parent's dither (the smallest is 1/(2λ) ≥ 0.008 for
+/// λ ≤ 61), so no parent emits the column's last rank there.
+pub const UPPER_FIRST_FRACTION: f64 = 1e-6;
+
 /// The children of parent `p` of `window` that the sampler emits for a uniform density at the
 /// fractional rank range `rho` ∈ (`column` − 1, `column`) with `transition`, in rank order:
 /// child i iff i + u < ρ, u the parent's [`dither`] (ALGORITHM.md §7), at its offset by
@@ -1022,7 +1041,7 @@ fn optimize_column(
     // The fractional rank ranges below + k/(K + 1) (BakeParams::between), and their scratch:
     // points, (slot, weight of this column's entry in the point), interior flags, forces.
     let fractions: Vec<f64> = match lower {
-        Some(_) => (1..=params.between).map(|k| f64::from(k) / f64::from(params.between + 1)).collect(),
+        Some(_) => fractional_ranges(params.between, params.transition),
         None => Vec::new(),
     };
     // Each fractional range's weight, and the sum of all weights (the integer range's is 1).

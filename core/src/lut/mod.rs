@@ -10,6 +10,7 @@
 //! - [`peaks`]: keeping a bake from crystallizing (spurious spectral peaks).
 //! - [`lattice_guard`]: keeping a bake's points off the tiling's own hex lattices.
 //! - [`eval`]: measuring a table in uniform windows of the sampler.
+//! - [`sweep`]: measuring a table over the counts users meet (`trihex quality`).
 //! - [`shipped`]: the tables that ship with trihex (`blue`, `step`), decoded on first use.
 
 pub mod bake;
@@ -21,6 +22,7 @@ pub mod lattice_guard;
 pub mod noise_start;
 pub mod peaks;
 pub mod shipped;
+pub mod sweep;
 pub mod table;
 pub mod window;
 

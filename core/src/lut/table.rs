@@ -64,11 +64,14 @@ pub struct LutMeta {
 
 impl LutMeta {
     /// The sampler's transition the table was baked for: `params` names it as
-    /// `transition=per-parent` ([`crate::lut::BakeParams::describe`] writes it only when not
-    /// the default), otherwise [`Transition::Blend`] (tables baked before the flag existed).
+    /// `transition=per-parent` or `transition=upper` ([`crate::lut::BakeParams::describe`]
+    /// writes it only when not the default), otherwise [`Transition::Blend`] (tables baked before the flag existed).
     pub fn transition(&self) -> Transition {
-        if self.params.split_whitespace().any(|word| word == "transition=per-parent") {
+        let words = || self.params.split_whitespace();
+        if words().any(|word| word == "transition=per-parent") {
             Transition::PerParent
+        } else if words().any(|word| word == "transition=upper") {
+            Transition::Upper
         } else {
             Transition::Blend
         }

@@ -181,6 +181,11 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
             " between=1 between_weight=1 transition=per-parent",
             "per-parent",
         ),
+        (
+            BakeParams { between: 1, transition: Transition::Upper, ..tiny_params() },
+            " between=1 between_weight=1 transition=upper",
+            "upper",
+        ),
     ] {
         let all = run(&params);
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&params));
@@ -197,8 +202,22 @@ fn guarded_and_fractional_bakes_are_reproducible_and_act() {
     // change the guarded table.
     assert!(tables[2] != tables[0] && tables[2] != tables[1]);
     assert!(tables[3] != tables[0] && tables[3] != tables[2]);
-    // The fractional ranges in per-parent passages are other configurations than blended.
-    assert!(tables[5] != tables[4]);
+    // The fractional ranges in per-parent passages and in the upper column alone are other
+    // configurations than blended.
+    assert!(tables[5] != tables[4] && tables[6] != tables[4] && tables[6] != tables[5]);
+}
+
+/// The fractional ranges a column is optimized for: k/(K + 1), and with the upper column
+/// alone also just above the column below (where no parent emits the column's last rank:
+/// below the smallest dither of every supported λ).
+#[test]
+fn the_upper_transition_also_optimizes_the_column_without_its_last_rank() {
+    use super::bake::{UPPER_FIRST_FRACTION, fractional_ranges};
+    assert_eq!(fractional_ranges(3, Transition::Blend), vec![0.25, 0.5, 0.75]);
+    assert_eq!(fractional_ranges(3, Transition::PerParent), vec![0.25, 0.5, 0.75]);
+    assert_eq!(fractional_ranges(3, Transition::Upper), vec![UPPER_FIRST_FRACTION, 0.25, 0.5, 0.75]);
+    assert!(fractional_ranges(0, Transition::Upper).is_empty(), "no fractional ranges without --between");
+    assert!(UPPER_FIRST_FRACTION < crate::sampling::dither(0, 61));
 }
 
 /// A warm-started column starts from the column below as the bake leaves it, not from its own

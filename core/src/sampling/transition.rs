@@ -20,9 +20,18 @@
 //!   and +0.8 / +3.3 dB. It costs low-frequency power (P_low 0.048 against 0.035 at 15.4):
 //!   a parent of one column sits next to parents of the other, which its bake never saw.
 //!
-//! Both are continuous in ρ (s is continuous in t, 0 at t = 0 and 1 at t = 1 for every
-//! dither), so positions move continuously with density, and both give every parent wholly
-//! column c at an integer ρ = c.
+//! - [`Transition::Upper`]: s = 1 for every parent at every t > 0, so every ρ ∈ (c, c + 1]
+//!   reads column c + 1 alone, whose last rank the parents with u ≥ t leave out. No point is
+//!   ever between two columns' places, so near-coincident pairs of half-moved points cannot
+//!   occur (shipped `blue`, ρ from 1 to 5 at level 3: nearest-neighbour 1st percentile ≥ 0.55
+//!   d_max, against ≥ 0.14 blended), but a column baked without its last rank's absence in
+//!   mind leaves holes (P_low 0.21 just above ρ = 1): a table for it is baked with `bake
+//!   --between K --transition upper` (docs/quality-sweep.md).
+//!
+//! Blend and PerParent are continuous in ρ (s is continuous in t, 0 at t = 0 and 1 at t = 1 for
+//! every dither), so positions move continuously with density; Upper jumps at whole ρ from
+//! column c to column c + 1 without its last rank. All three give every parent wholly column
+//! c at an integer ρ = c.
 
 /// The width W of a parent's passage between columns, in units of the fractional rank range t.
 /// At most 1/(2λ) = 0.0135 a parent passes in the step of t where its own child appears;
@@ -40,6 +49,9 @@ pub enum Transition {
     Blend,
     /// Each parent passes from one column to the next near its own dither.
     PerParent,
+    /// Every parent reads the upper column ⌈ρ⌉ alone: ranks below ⌈ρ⌉ − 1 at that column's
+    /// offsets, rank ⌈ρ⌉ − 1 there too in the parents whose dither is below the fraction.
+    Upper,
 }
 
 impl Transition {
@@ -55,6 +67,7 @@ impl Transition {
                 let t = column - lo;
                 lo + ((t - dither * (1.0 - PER_PARENT_WIDTH)) / PER_PARENT_WIDTH).clamp(0.0, 1.0)
             }
+            Transition::Upper => column.ceil(),
         }
     }
 }
@@ -94,6 +107,11 @@ mod tests {
             };
             assert!(at(0.5).windows(2).all(|w| w[0] >= w[1]));
         }
+        // Upper: the upper column for every parent, whole ranges as they are.
+        for (c, u) in [(1.0001, 0.9), (15.5, 0.1), (36.999, 0.5)] {
+            assert_eq!(Transition::Upper.column(c, u), c.ceil());
+        }
+        assert_eq!(Transition::Upper.column(16.0, 0.3), 16.0);
         let steep = Transition::PerParent.column(15.5005, 0.5) - Transition::PerParent.column(15.4995, 0.5);
         assert!(steep > 0.01, "control: the passage is steep ({steep})");
         assert!(
