@@ -250,7 +250,10 @@ pub fn quality_png(
     {
         let root = BitMapBackend::with_buffer(&mut buf, SIZE_QUALITY).into_drawing_area();
         root.fill(&WHITE)?;
-        let root = root.titled(&format!("Quality sweep: {title}"), (FONT, 24))?;
+        let root = root.titled(
+            &format!("Quality sweep: {title} (black: the table, grey: none, red: targets)"),
+            (FONT, 22),
+        )?;
         let areas = root.split_evenly((3, 2));
         let xs: Vec<f64> = rows.iter().map(x_of).collect();
         let (x0, x1) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
@@ -258,40 +261,51 @@ pub fn quality_png(
         let grey = RGBColor(150, 150, 150);
         let red = RGBColor(214, 39, 40);
         for (i, (panel, area)) in panels.iter().zip(areas.iter()).enumerate() {
+            // A log panel draws log10 of its values on a linear axis (ticks in between decades),
+            // labelled with the values themselves.
+            let y_of = |v: f64| if panel.log { v.log10() } else { v };
             let series = |table: &str, value: fn(&SweepRow) -> Option<f64>| -> Vec<(f64, f64)> {
+                let drawable = |v: &f64| v.is_finite() && (!panel.log || *v > 0.0);
                 rows.iter()
                     .filter(|r| r.table == table)
-                    .filter_map(|r| {
-                        value(r).filter(|v| v.is_finite() && (!panel.log || *v > 0.0)).map(|v| (x_of(r), v))
-                    })
+                    .filter_map(|r| value(r).filter(drawable).map(|v| (x_of(r), y_of(v))))
                     .collect()
             };
             let mine = series(name, panel.value);
             let none = if name == "none" { Vec::new() } else { series("none", panel.value) };
-            // Target lines: (value at each x, dashed?) pairs.
+            let flat = |v: f64| vec![(x0, y_of(v)), (x1, y_of(v))];
             let target: Vec<(f64, f64)> = match i {
-                0 => vec![(x0, targets.p_low_max), (x1, targets.p_low_max)],
-                1 => vec![(x0, targets.peak_min), (x1, targets.peak_min)],
-                2 => vec![(x0, targets.nn_p1_min), (x1, targets.nn_p1_min)],
+                0 => flat(targets.p_low_max),
+                1 => flat(targets.peak_min),
+                2 => flat(targets.nn_p1_min),
                 3 => rows
                     .iter()
                     .filter(|r| r.table == name)
-                    .map(|r| (x_of(r), targets.peak_2d_ratio_max * reference.peak_2d_at(r.n)))
+                    .map(|r| (x_of(r), y_of(targets.peak_2d_ratio_max * reference.peak_2d_at(r.n))))
                     .collect(),
-                4 => vec![(x0, targets.off_ring_max), (x1, targets.off_ring_max)],
-                _ => vec![(x0, targets.aniso_max_db), (x1, targets.aniso_max_db)],
+                4 => flat(targets.off_ring_max),
+                _ => flat(targets.aniso_max_db),
             };
             let mins = if i == 2 { series(name, |r| Some(r.nn_min)) } else { Vec::new() };
             let all = mine.iter().chain(&none).chain(&target).chain(&mins).map(|p| p.1);
             let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
             let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (0.0, 1.0) };
+            let pad = 0.06 * (hi - lo);
             let mut chart = ChartBuilder::on(area);
             chart.caption(panel.title, (FONT, 18)).margin(10).x_label_area_size(34).y_label_area_size(60);
             let x_desc = if by_rho { "ρ (samples per parent tile)" } else { "N" };
+            let log = panel.log;
             macro_rules! draw {
                 ($chart:expr) => {{
                     let mut c = $chart;
-                    c.configure_mesh().x_desc(x_desc).label_style((FONT, 13)).draw()?;
+                    c.configure_mesh()
+                        .x_desc(x_desc)
+                        .x_labels(8)
+                        .y_labels(8)
+                        .x_label_formatter(&|x: &f64| short_number(*x))
+                        .y_label_formatter(&|y: &f64| short_number(if log { 10f64.powf(*y) } else { *y }))
+                        .label_style((FONT, 13))
+                        .draw()?;
                     c.draw_series(LineSeries::new(target.clone(), red.stroke_width(2)))?;
                     if !none.is_empty() {
                         c.draw_series(LineSeries::new(none.clone(), grey.stroke_width(2)))?;
@@ -300,29 +314,14 @@ pub fn quality_png(
                     c.draw_series(mine.iter().map(|&p| Circle::new(p, 2, BLACK.filled())))?;
                     if !mins.is_empty() {
                         c.draw_series(DashedLineSeries::new(mins.clone(), 6, 4, BLACK.stroke_width(1)))?;
-                        c.draw_series(LineSeries::new(
-                            vec![(x0, targets.nn_min_min), (x1, targets.nn_min_min)],
-                            red.stroke_width(1),
-                        ))?;
+                        c.draw_series(LineSeries::new(flat(targets.nn_min_min), red.stroke_width(1)))?;
                     }
                 }};
             }
-            match (by_rho, panel.log) {
-                (false, true) => draw!(chart.build_cartesian_2d(
-                    (x0..x1).log_scale(),
-                    ((lo * 0.8).max(1e-6)..hi * 1.25).log_scale()
-                )?),
-                (false, false) => {
-                    let pad = 0.06 * (hi - lo);
-                    draw!(chart.build_cartesian_2d((x0..x1).log_scale(), (lo - pad)..(hi + pad))?)
-                }
-                (true, true) => {
-                    draw!(chart.build_cartesian_2d(x0..x1, ((lo * 0.8).max(1e-6)..hi * 1.25).log_scale())?)
-                }
-                (true, false) => {
-                    let pad = 0.06 * (hi - lo);
-                    draw!(chart.build_cartesian_2d(x0..x1, (lo - pad)..(hi + pad))?)
-                }
+            if by_rho {
+                draw!(chart.build_cartesian_2d(x0..x1, (lo - pad)..(hi + pad))?)
+            } else {
+                draw!(chart.build_cartesian_2d((x0..x1).log_scale(), (lo - pad)..(hi + pad))?)
             }
         }
         root.present()?;
@@ -332,4 +331,21 @@ pub fn quality_png(
     img.write_to(&mut std::io::Cursor::new(&mut encoded), image::ImageFormat::Png)?;
     trihex::atomic_write::write_atomically(path, |f| std::io::Write::write_all(f, &encoded))?;
     Ok(())
+}
+
+/// A tick label of at most three significant digits: `2e5` rather than `200000.0`, `0.03`
+/// rather than `0.030000000000000002`.
+fn short_number(v: f64) -> String {
+    let a = v.abs();
+    if a >= 1e4 {
+        let e = a.log10().floor() as i32;
+        let m = v / 10f64.powi(e);
+        if (m - m.round()).abs() < 0.05 { format!("{}e{e}", m.round()) } else { format!("{m:.1}e{e}") }
+    } else if a >= 10.0 || a == 0.0 {
+        format!("{v:.0}")
+    } else {
+        let digits = (2 - a.log10().floor() as i32).clamp(0, 6) as usize;
+        let s = format!("{v:.digits$}");
+        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    }
 }

@@ -45,6 +45,11 @@ pub fn run(args: &Args) -> Result<()> {
     let options = metrics::CellOptions { cells: args.bins, ..metrics::CellOptions::default() };
     let cells = metrics::cell_error_with(&points, &density, &options)?;
     let mut json = serde_json::to_value(cells)?;
+    // Doubled dots: nearest-neighbour distances over the local d_max.
+    let spacing = serde_json::to_value(metrics::local_spacing(&points, &density)?)?;
+    if let (Some(out), Some(add)) = (json.as_object_mut(), spacing.as_object()) {
+        out.extend(add.clone());
+    }
     if !args.blur.is_empty() {
         let curve = metrics::blur_curve(&points, &density, &args.blur)?;
         json["blur"] = serde_json::to_value(&curve)?;

@@ -187,7 +187,7 @@ pub fn run(args: &Args) -> Result<()> {
         .chunks(2)
         .filter(|pair| pair.len() == 2 && pair[0].table == name && !measured_none)
         .filter_map(|pair| {
-            let w = worse(&pair[0], &pair[1]);
+            let w = sweep::worse_than_none(&pair[0], &pair[1]);
             (!w.is_empty()).then(|| json!({"n_requested": pair[0].n_requested, "worse": w}))
         })
         .collect();
@@ -237,30 +237,6 @@ pub fn run(args: &Args) -> Result<()> {
         std::process::exit(1);
     }
     Ok(())
-}
-
-/// The figures on which `table` is worse than `none` at the same count (P_low, nearest
-/// neighbours, 2D peaks, anisotropy), each as a short text.
-fn worse(table: &SweepRow, none: &SweepRow) -> Vec<String> {
-    let mut out = Vec::new();
-    if table.p_low > none.p_low {
-        out.push(format!("P_low {:.4} > {:.4}", table.p_low, none.p_low));
-    }
-    if table.nn_p1 < none.nn_p1 {
-        out.push(format!("NN p1 {:.3} < {:.3}", table.nn_p1, none.nn_p1));
-    }
-    if table.peak_2d_off_ring > none.peak_2d_off_ring {
-        out.push(format!(
-            "2D peak off the ring {:.4} > {:.4}",
-            table.peak_2d_off_ring, none.peak_2d_off_ring
-        ));
-    }
-    if let (Some(a), Some(b)) = (table.aniso_mean_db, none.aniso_mean_db)
-        && a > b
-    {
-        out.push(format!("anisotropy {a:+.2} > {b:+.2} dB"));
-    }
-    out
 }
 
 /// Writes the header and `lines` as CSV at `path`, atomically (through a temporary file).

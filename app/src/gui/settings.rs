@@ -151,7 +151,7 @@ pub enum PageOrientation {
 }
 
 /// How dots move between two columns of the offset table (`trihex sample --transition`):
-/// the table's own (the flag left out) or one of the two rules.
+/// the table's own (the flag left out) or one of the rules.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum TransitionSetting {
     /// The one the table was baked for ([`trihex::sampling::OffsetTable::transition`]).
@@ -161,14 +161,17 @@ pub enum TransitionSetting {
     Blend,
     /// Each parent passes from one column to the next on its own.
     PerParent,
+    /// Every parent at the upper column alone (`--transition upper`).
+    Upper,
 }
 
 impl TransitionSetting {
     /// Every choice with its label, in the order the window lists them.
-    pub const ALL: [(TransitionSetting, &'static str); 3] = [
+    pub const ALL: [(TransitionSetting, &'static str); 4] = [
         (TransitionSetting::Table, "the table's"),
         (TransitionSetting::Blend, "blend"),
         (TransitionSetting::PerParent, "per parent"),
+        (TransitionSetting::Upper, "upper column"),
     ];
 
     /// The sampler's [`trihex::sampling::Request::transition`] (None: the table's).
@@ -177,6 +180,7 @@ impl TransitionSetting {
             TransitionSetting::Table => None,
             TransitionSetting::Blend => Some(Transition::Blend),
             TransitionSetting::PerParent => Some(Transition::PerParent),
+            TransitionSetting::Upper => Some(Transition::Upper),
         }
     }
 

@@ -242,8 +242,8 @@ fn the_level_limit_caps_the_dots_levels() {
 }
 
 /// The Transition choice reaches the sampler: with `blue`, "the table's" (the default) puts the
-/// dots where "per parent" does, since the table's metadata names it, and "blend" elsewhere
-/// (the control: most of the cat's dots sit between two columns).
+/// dots where "per parent" does, since the table's metadata names it, and "blend" and "upper
+/// column" elsewhere (the control: most of the cat's dots sit between two columns).
 #[test]
 fn the_transition_choice_moves_the_dots_between_columns() {
     let mut h = harness(quick());
@@ -251,7 +251,11 @@ fn the_transition_choice_moves_the_dots_between_columns() {
     assert_eq!(h.state().settings.transition, TransitionSetting::Table);
     let _ = h.get_by_label("Transition");
     let baked = h.state().shown_points();
-    for (choice, same) in [(TransitionSetting::Blend, false), (TransitionSetting::PerParent, true)] {
+    for (choice, same) in [
+        (TransitionSetting::Blend, false),
+        (TransitionSetting::PerParent, true),
+        (TransitionSetting::Upper, false),
+    ] {
         let g0 = h.state().points_generation();
         h.state_mut().settings.transition = choice;
         wait_until(&mut h, "the resampled dots", |a| a.points_generation() > g0 && !a.is_busy());
@@ -292,6 +296,112 @@ fn spectrum_panel_shows_p_low() {
     h.check_accessibility();
     // Blue-noise stipples: far below white noise's 1 (METRICS.md §3).
     assert!(value.is_finite() && value > 0.0 && value < 0.3, "{label}");
+}
+
+/// Opens the Spectrum panel and expands its Quality sweep section.
+fn open_quality_sweep(h: &mut Harness<'_, TrihexApp>) {
+    h.get_by_label("Spectrum").click();
+    h.run_steps(3);
+    h.get_by_label("Quality sweep").scroll_to_me();
+    h.run_steps(2);
+    h.get_by_label("Quality sweep").click();
+    h.run_steps(3);
+    h.get_by_label("Run sweep").scroll_to_me();
+    h.run_steps(2);
+}
+
+/// Sets the Quality sweep's spin box labelled `label` to `value`.
+fn set_sweep_field(h: &mut Harness<'_, TrihexApp>, label: &str, value: f64) {
+    h.get_by_role_and_label(Role::SpinButton, label).set_value_accesskit(value);
+    h.step();
+}
+
+/// The text of the first label containing `needle`, if any.
+fn label_text(h: &Harness<'_, TrihexApp>, needle: &str) -> Option<String> {
+    h.query_by_label_contains(needle).map(|n| {
+        let n = n.accesskit_node();
+        n.value().or_else(|| n.label()).unwrap_or_default()
+    })
+}
+
+/// Frames of a sweep test: at most this many, 20 ms apart (debug builds measure slowly).
+const SWEEP_FRAMES: usize = 6000;
+
+#[test]
+fn the_quality_sweep_measures_the_table_against_none() {
+    let mut h = harness(quick());
+    ready(&mut h);
+    open_quality_sweep(&mut h);
+    h.check_accessibility();
+    // Control: no verdict before a sweep has run.
+    assert!(label_text(&h, "counts miss a").is_none(), "no summary before running");
+    for (label, value) in [("From N", 1000.0), ("To N", 2000.0), ("Steps", 2.0), ("Seeds", 1.0)] {
+        set_sweep_field(&mut h, label, value);
+    }
+    h.get_by_label("Run sweep").click();
+    let mut summary = None;
+    for _ in 0..SWEEP_FRAMES {
+        h.step();
+        summary = label_text(&h, "counts miss a");
+        if summary.is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let summary = summary.expect("the sweep finishes");
+    assert!(
+        summary.starts_with("blue: ") && summary.contains(" of 2 counts miss a blue-noise target"),
+        "{summary}"
+    );
+    assert!(summary.contains("; worse than none at "), "{summary}");
+    let header = label_text(&h, "against none at").expect("the header");
+    assert!(header.contains("2 counts, N = 1000 … 2000, 1 seed(s)"), "{header}");
+    assert!(label_text(&h, "stale").is_none(), "the table has not changed");
+    // Another table marks the shown sweep stale rather than measuring again.
+    h.state_mut().settings.table = "none".into();
+    h.run_steps(3);
+    let stale = label_text(&h, "stale").expect("a stale note");
+    assert!(stale.contains("the table is now none (this sweep measured blue)"), "{stale}");
+    assert_eq!(label_text(&h, "counts miss a").as_deref(), Some(summary.as_str()), "the sweep stays shown");
+}
+
+#[test]
+fn the_quality_sweep_can_be_cancelled() {
+    let mut h = harness(quick());
+    ready(&mut h);
+    open_quality_sweep(&mut h);
+    // The default sweep, 16 counts up to 10⁵: far longer than the cancel takes.
+    h.get_by_label("Run sweep").click();
+    h.run_steps(2);
+    assert!(label_text(&h, "of 16 counts").is_some(), "the progress bar counts the plan");
+    // Cancelled once a count is done: the cancel is seen between counts, not only before the
+    // first.
+    for _ in 0..SWEEP_FRAMES {
+        h.step();
+        if label_text(&h, "of 16 counts").is_some_and(|t| !t.starts_with("0 of")) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    h.get_by_label("Cancel sweep").click();
+    let mut note = None;
+    for _ in 0..SWEEP_FRAMES {
+        h.step();
+        note = label_text(&h, "sweep cancelled");
+        if note.is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let note = note.expect("the sweep stops");
+    let done: usize = note
+        .strip_prefix("sweep cancelled after ")
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|d| d.parse().ok())
+        .unwrap_or_else(|| panic!("no count in {note}"));
+    assert!(note.ends_with(" of 16 counts") && (1..16).contains(&done), "{note}");
+    assert!(label_text(&h, "counts miss a").is_none(), "no summary of a cancelled sweep");
+    assert!(h.query_by_label("Cancel sweep").is_none() && h.query_by_label("Run sweep").is_some());
 }
 
 #[test]

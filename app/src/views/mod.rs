@@ -35,6 +35,7 @@
 //! Modules, one concept each:
 //! - [`bake_window`]: baking an offset table in the background, with progress and Cancel.
 //! - [`job`]: one background computation at a time, keyed by its inputs.
+//! - [`quality_sweep`]: the spectrum panel's sweep of the table over counts (`trihex quality`).
 //! - [`spectrum_panel`]: the spectrum of the points of a window, with target and references.
 //! - [`spectrum_image`]: the 2D periodogram as a colour image.
 //! - [`target_curve`]: the target radial spectrum of an offset table.
@@ -43,6 +44,7 @@
 
 pub mod bake_window;
 pub mod job;
+pub mod quality_sweep;
 pub mod spectrum_image;
 pub mod spectrum_panel;
 pub mod target_curve;

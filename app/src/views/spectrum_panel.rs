@@ -22,6 +22,11 @@
 //! Only while [`SpectrumPanel::ui`] is called; in a background thread; again only when
 //! (generation, domain, region, table, seed, uniform patch) change. The previous result stays visible, with a
 //! spinner, while the next one is computed.
+//!
+//! # Quality sweep
+//! A collapsible section below: the table and `none` at log-spaced counts of the uniform
+//! square, as `trihex quality` measures them, run on demand in the background
+//! ([`super::quality_sweep`]).
 
 use std::path::Path;
 use std::sync::Arc;
@@ -38,6 +43,7 @@ use trihex::sampling::{Request, Sampler};
 use trihex::tiling::{LibraryKey, library};
 
 use super::job::{Cancel, Job};
+use super::quality_sweep::{QualitySweep, SweepInputs};
 use super::spectrum_image::periodogram_image;
 use super::target_curve::table_target;
 use crate::cli::lut_args;
@@ -253,6 +259,8 @@ pub struct SpectrumPanel {
     show_target: bool,
     /// Whether the uniform patch (module docs) is analysed instead of the points.
     uniform: bool,
+    /// The quality sweep of the table (module docs).
+    sweep: QualitySweep,
 }
 
 impl Default for SpectrumPanel {
@@ -282,6 +290,7 @@ impl SpectrumPanel {
             reference_path: String::new(),
             show_target: true,
             uniform: false,
+            sweep: QualitySweep::new(),
         }
     }
 
@@ -342,6 +351,9 @@ impl SpectrumPanel {
             result_ui(ui, shown, &mut self.show_target, &self.references);
         }
         self.references_ui(ui);
+        let current =
+            SweepInputs { table: input.table.unwrap_or(lut_args::NONE).to_owned(), seed: input.seed };
+        egui::CollapsingHeader::new("Quality sweep").show(ui, |ui| self.sweep.ui(ui, &current));
     }
 
     /// The reference-curve loader and list.

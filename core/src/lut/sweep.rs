@@ -404,6 +404,37 @@ impl BlueTargets {
     }
 }
 
+/// The figures on which `table` is worse than `none` at the same count (P_low, the 1st
+/// percentile of nearest neighbours, the largest 2D peak off the ring, anisotropy where both
+/// report it), each as a short text; empty when the table is nowhere worse. Shared by
+/// `trihex quality` and the app's quality sweep, so both count "worse than none" alike. Empty
+/// for a step table's row (it carries step bands): these are the blue-noise targets'
+/// comparisons, and a step spectrum is not meant to beat the centroids' lattice on them.
+pub fn worse_than_none(table: &SweepRow, none: &SweepRow) -> Vec<String> {
+    let mut out = Vec::new();
+    if table.step_below.is_some() {
+        return out;
+    }
+    if table.p_low > none.p_low {
+        out.push(format!("P_low {:.4} > {:.4}", table.p_low, none.p_low));
+    }
+    if table.nn_p1 < none.nn_p1 {
+        out.push(format!("NN p1 {:.3} < {:.3}", table.nn_p1, none.nn_p1));
+    }
+    if table.peak_2d_off_ring > none.peak_2d_off_ring {
+        out.push(format!(
+            "2D peak off the ring {:.4} > {:.4}",
+            table.peak_2d_off_ring, none.peak_2d_off_ring
+        ));
+    }
+    if let (Some(a), Some(b)) = (table.aniso_mean_db, none.aniso_mean_db)
+        && a > b
+    {
+        out.push(format!("anisotropy {a:+.2} > {b:+.2} dB"));
+    }
+    out
+}
+
 /// `v ≤ max`, false for NaN (a figure that could not be measured misses its target).
 fn at_most(v: f64, max: f64) -> bool {
     v <= max
@@ -522,5 +553,51 @@ mod tests {
         let step = StepTargets::default().misses(&w);
         assert_eq!(step.len(), 1, "white noise is flat (1 above ν0) but not low below: {step:?}");
         assert!(a.step_below.is_none() && StepTargets::default().misses(&a).len() == 2);
+    }
+
+    /// A row is never worse than itself (the control); each figure made worse is named once,
+    /// anisotropy only where both rows report it.
+    #[test]
+    fn worse_than_none_names_each_worse_figure() {
+        let none = SweepRow {
+            table: "none".into(),
+            n_requested: 1000,
+            n: 1000.0,
+            level: 2,
+            rho: 21.0,
+            p_low: 0.05,
+            peak: 1.3,
+            peak_at: 1.2,
+            peak_2d: 0.17,
+            peak_2d_at: 1.1,
+            peak_2d_off_ring: 0.17,
+            aniso_mean_db: None,
+            nn_min: 0.58,
+            nn_p1: 0.58,
+            nn_p5: 0.58,
+            step_below: None,
+            step_above: None,
+        };
+        assert!(worse_than_none(&none, &none).is_empty());
+        let table = SweepRow {
+            table: "blue".into(),
+            p_low: 0.06,
+            nn_p1: 0.4,
+            peak_2d_off_ring: 0.2,
+            aniso_mean_db: Some(0.3),
+            ..none.clone()
+        };
+        let w = worse_than_none(&table, &none);
+        assert_eq!(w.len(), 3, "{w:?}");
+        assert!(w[0].starts_with("P_low") && w[1].starts_with("NN p1") && w[2].starts_with("2D peak off"));
+        let none = SweepRow { aniso_mean_db: Some(0.1), ..none };
+        assert_eq!(
+            worse_than_none(&table, &none).last().map(String::as_str),
+            Some("anisotropy +0.30 > +0.10 dB")
+        );
+        assert!(worse_than_none(&none, &table).is_empty(), "better everywhere");
+        // A step table's row is not held to the blue-noise comparisons.
+        let step = SweepRow { step_below: Some(0.04), step_above: Some(1.0), ..table.clone() };
+        assert!(worse_than_none(&step, &none).is_empty());
     }
 }

@@ -4,7 +4,8 @@
 //! - [`cell_error`]: the cell count error relL2 on a B×B grid of cells, its ratio to the i.i.d.
 //!   floor, and per-cell z-scores;
 //! - [`blur_score`] / [`blur_curve`]: PSNR and SSIM between the blurred sample image and the
-//!   blurred target, for a Gaussian σ in units of the mean point spacing.
+//!   blurred target, for a Gaussian σ in units of the mean point spacing;
+//! - [`local_spacing`]: nearest-neighbour distances over the local d_max (doubled dots).
 //!
 //! Conventions shared by every function here:
 //! - Points are in the domain units of the density's [`Domain`](crate::points::Domain): a W×H
@@ -19,6 +20,7 @@
 
 mod blur;
 mod cells;
+mod spacing;
 
 pub use blur::{
     BlurScore, SSIM_RADIUS_PX, SSIM_SIGMA_PX, blur_curve, blur_score, gaussian_blur, mean_spacing, psnr,
@@ -28,6 +30,7 @@ pub(crate) use cells::{Axis, typical_cell_grid};
 pub use cells::{
     CellError, CellOptions, cell_error, cell_error_with, cell_grid_for_side, cell_masses, z_cell_grid,
 };
+pub use spacing::{LocalSpacing, local_spacing};
 
 use crate::DVec2;
 use crate::density::DensityGrid;

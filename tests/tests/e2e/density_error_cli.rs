@@ -3,7 +3,19 @@
 use serde_json::Value;
 use trihex_tests::{shared_dir, stderr, stdout, trihex, write_csv};
 
-const KEYS: [&str; 6] = ["n", "rel_l2", "floor", "ratio", "rms_z", "max_z"];
+const KEYS: [&str; 11] = [
+    "n",
+    "rel_l2",
+    "floor",
+    "ratio",
+    "rms_z",
+    "max_z",
+    "counted",
+    "nn_local_min",
+    "nn_local_p1",
+    "nn_local_p5",
+    "nn_local_median",
+];
 
 fn camera() -> String {
     shared_dir().join("images/camera.png").to_str().unwrap().to_owned()
@@ -46,6 +58,15 @@ fn iid_is_near_one_jitter_below_and_inverted_target_far_above() {
     // 4.9 at seed 1; anything above 3 is many times the i.i.d. level).
     let r_inv = error_json(&iid, &["--invert"])["ratio"].as_f64().unwrap();
     assert!(r_inv > 3.0, "inverted target ratio {r_inv}");
+    // Local spacing: i.i.d. samples have doubled dots (1st percentile ≈ 0.09 of the local
+    // d_max), the tile sampler's adaptive samples far fewer.
+    let p1_iid = j_iid["nn_local_p1"].as_f64().unwrap();
+    assert!(p1_iid < 0.15, "i.i.d. local NN p1 {p1_iid}");
+    let tiles = dir.path().join("tiles.csv");
+    let o = trihex(&["sample", "--density", &camera(), "-n", "20000", "-o", tiles.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let p1_tiles = error_json(tiles.to_str().unwrap(), &[])["nn_local_p1"].as_f64().unwrap();
+    assert!(p1_tiles > 2.0 * p1_iid, "tile sampler local NN p1 {p1_tiles} against i.i.d. {p1_iid}");
 }
 
 #[test]
