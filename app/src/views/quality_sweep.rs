@@ -636,6 +636,9 @@ fn sweep_plot(
         .x_grid_spacer(log_count_marks)
         .x_axis_formatter(|mark, _| count_label(10f64.powf(mark.value)))
         .include_y(0.0)
+        // The panel scrolls: the wheel over a plot scrolls the panel rather than panning the
+        // plot away (drag pans, Ctrl + wheel zooms).
+        .allow_scroll(false)
         .link_axis(link, [true, false])
         .show(ui, |plot| {
             for c in curves {

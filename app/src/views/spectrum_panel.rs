@@ -454,6 +454,8 @@ fn result_ui(ui: &mut egui::Ui, shown: &Shown, show_target: &mut bool, reference
         .legend(Legend::default())
         .x_axis_label("f/√N")
         .y_axis_label("radial power")
+        // The wheel scrolls the panel (drag pans, Ctrl + wheel zooms).
+        .allow_scroll(false)
         .link_axis(link, [true, false])
         .show(ui, |plot| {
             plot.line(curve_line(&a.curve, |c| &c.power, Color32::from_rgb(120, 170, 255), false));
@@ -466,6 +468,8 @@ fn result_ui(ui: &mut egui::Ui, shown: &Shown, show_target: &mut bool, reference
         .legend(Legend::default())
         .x_axis_label("f/√N")
         .y_axis_label("anisotropy (dB)")
+        // The wheel scrolls the panel (drag pans, Ctrl + wheel zooms).
+        .allow_scroll(false)
         .link_axis(link, [true, false])
         .show(ui, |plot| {
             plot.line(curve_line(&a.curve, |c| &c.anisotropy_db, Color32::from_rgb(120, 170, 255), false));
