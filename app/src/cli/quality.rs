@@ -77,6 +77,10 @@ pub struct Args {
     tiling: TilingArgs,
 }
 
+/// Largest count of a sweep: at 4·10⁶ points one count's periodogram and 2D amplitude map take
+/// about 3 GB (they grow as N), well inside the machine's memory.
+pub const MAX_SWEEP_COUNT: usize = 4_000_000;
+
 /// The CSV header of `--csv`, in [`SweepRow`]'s field order (a contract: scripts read it).
 pub const CSV_COLUMNS: [&str; 18] = [
     "table",
@@ -120,8 +124,10 @@ pub fn run(args: &Args) -> Result<()> {
         rho_counts(&Sampler::new(lib)?, args.level, args.rho_step, to)
     } else {
         for (flag, v) in [("--from", args.from), ("--to", args.to)] {
-            if !(16.0..=2e7).contains(&v) {
-                bail!("{flag} {v}: counts must be in [16, 2·10⁷]");
+            if !(16.0..=MAX_SWEEP_COUNT as f64).contains(&v) {
+                bail!(
+                    "{flag} {v}: counts must be in [16, 4·10⁶] (the spectra of larger sets need more memory than a sweep should take)"
+                );
             }
         }
         if args.from > args.to {
@@ -132,8 +138,8 @@ pub fn run(args: &Args) -> Result<()> {
         }
         log_counts(args.from, args.to, args.steps)
     };
-    if let Some(&n) = counts.iter().find(|&&n| n == 0 || n > MAX_COUNT.min(20_000_000)) {
-        bail!("count {n} is out of range (1 to 2·10⁷)");
+    if let Some(&n) = counts.iter().find(|&&n| n == 0 || n > MAX_COUNT.min(MAX_SWEEP_COUNT)) {
+        bail!("count {n} is out of range (1 to 4·10⁶): lower --to, or --level or --rho-to with --by-rho");
     }
     let table = lut_args::resolve(&args.lut, lib)?;
     // A step table is checked against its step bands (ν0 from its recorded target), any other

@@ -126,6 +126,9 @@ fn a_rho_sweep_steps_rho_and_check_fails_on_centroids() {
 fn bad_flags_are_refused_with_the_flag_named() {
     for (args, needle) in [
         (vec!["quality", "--from", "0"], "--from"),
+        (vec!["quality", "--to", "1e7"], "4·10⁶"),
+        (vec!["quality", "--from", "NaN"], "--from"),
+        (vec!["quality", "--by-rho", "--level", "5"], "--rho-to"),
         (vec!["quality", "--from", "5000", "--to", "1000"], "above --to"),
         (vec!["quality", "--steps", "0"], "--steps"),
         (vec!["quality", "--seeds", "0"], "--seeds"),
