@@ -317,3 +317,103 @@ fn measure_in_sample() {
     );
     print_curves(&q.radial, &reference.radial);
 }
+
+use crate::DVec2;
+use crate::sampling::OffsetTable as _;
+
+/// A half column emulated (docs/quality-sweep.md, plan 2): the integer columns of `whole`, and
+/// for every interval (c − 1, c) with c in `columns` a half column H at t = ½ taken from a
+/// `--between 1 --between-weight 16` bake of column c (`half`): ranks below c − 1 at the
+/// midpoint of `whole`'s column c − 1 and `half`'s column c (where that bake put them at
+/// t = ½), rank c − 1 at `half`'s column c. Between, piecewise linear: column c − 1 → H over
+/// t ∈ (0, ½], H → column c over (½, 1); the rank that arrives sits at H until t = ½.
+struct HalfColumns<'a> {
+    whole: &'a OffsetLut,
+    half: &'a OffsetLut,
+    columns: Vec<u32>,
+}
+
+impl HalfColumns<'_> {
+    fn at(&self, parent: crate::sampling::ParentKey, column: f64, rank: u32) -> DVec2 {
+        let lo = column as u32;
+        let t = column - f64::from(lo);
+        let c = lo + 1;
+        if t == 0.0 || !self.columns.contains(&c) || rank > lo {
+            return crate::sampling::interpolated_offset(self.whole, parent, column, rank);
+        }
+        let h = if rank < lo {
+            0.5 * (self.whole.offset(parent, lo, rank) + self.half.offset(parent, c, rank))
+        } else {
+            self.half.offset(parent, c, rank)
+        };
+        if t <= 0.5 {
+            if rank < lo { crate::sampling::lerp(self.whole.offset(parent, lo, rank), h, 2.0 * t) } else { h }
+        } else {
+            crate::sampling::lerp(h, self.whole.offset(parent, c, rank), 2.0 * t - 1.0)
+        }
+    }
+}
+
+impl crate::sampling::OffsetTable for HalfColumns<'_> {
+    fn offset(&self, parent: crate::sampling::ParentKey, column: u32, rank: u32) -> DVec2 {
+        self.whole.offset(parent, column, rank)
+    }
+
+    fn max_offset(&self) -> f64 {
+        self.whole.max_offset().max(self.half.max_offset())
+    }
+
+    fn name(&self) -> &str {
+        "half columns"
+    }
+
+    fn transition(&self) -> crate::sampling::Transition {
+        crate::sampling::Transition::Blend
+    }
+
+    fn offsets_at(&self, parent: crate::sampling::ParentKey, column: f64, out: &mut [DVec2]) {
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = self.at(parent, column, j as u32);
+        }
+    }
+
+    fn offsets_each(&self, parent: crate::sampling::ParentKey, children: &[(u32, f64)], out: &mut [DVec2]) {
+        for (&(rank, column), o) in children.iter().zip(out) {
+            *o = self.at(parent, column, rank);
+        }
+    }
+}
+
+/// `HALF=FILE.thl` (a `--between 1 --between-weight 16 --transition blend` bake of the
+/// `HALF_COLUMNS`, e.g. `2,3`) as half columns over the shipped `blue` (or `LOAD`), measured
+/// by `trihex quality`'s sweep at ρ = c − 1 + k/8 (level 3, one seed), next to `blue` alone.
+#[test]
+#[ignore]
+fn measure_half_columns() {
+    use crate::lut::sweep::{SweepSource, measure, realization_seed};
+    let lib = library(LibraryKey::default()).unwrap();
+    let whole = table_from_env(lib);
+    let half = read_lut(std::path::Path::new(&std::env::var("HALF").expect("HALF=FILE.thl")), lib).unwrap();
+    let columns: Vec<u32> =
+        std::env::var("HALF_COLUMNS").unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let emulated = HalfColumns { whole: &whole, half: &half, columns: columns.clone() };
+    let sampler = Sampler::new(lib).unwrap();
+    let tiles = crate::tiling::traverse::tiles_per_unit_square(37, 3, 3);
+    let seeds = [realization_seed(1, 0)];
+    for &c in &columns {
+        for k in 0..=8 {
+            let rho = f64::from(c - 1) + f64::from(k) / 8.0;
+            let n = (rho * tiles).round() as usize;
+            for (name, source) in [
+                ("half", SweepSource::Table(&emulated, None)),
+                ("blue", SweepSource::Table(&*whole, Some(crate::sampling::Transition::Blend))),
+            ] {
+                let r = measure(&sampler, source, name, n, &seeds, None).unwrap();
+                eprintln!(
+                    "{name:5} rho {:6.3} N {n:6}: p_low {:.4} peak {:.2}@{:.3} nn_p1 {:.3} nn_min {:.3} 2d {:.4}",
+                    r.rho, r.p_low, r.peak, r.peak_at, r.nn_p1, r.nn_min, r.peak_2d
+                );
+            }
+        }
+    }
+}
