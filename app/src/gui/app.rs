@@ -510,6 +510,7 @@ impl TrihexApp {
                 region,
                 table: Some(table.as_str()),
                 seed: self.settings.seed,
+                transition: self.settings.transition.transition(),
             },
         );
         if self.canvas.region.is_some() && ui.button("Whole image").clicked() {

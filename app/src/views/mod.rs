@@ -14,6 +14,8 @@
 //!     domain,                     // trihex::points::Domain
 //!     region: Some((min, max)),   // Option<(DVec2, DVec2)> domain units; None = whole domain
 //!     table: Some("blue"),        // Option<&str>: "blue" | "step" | "none"
+//!     seed,                       // u64, the root seed (uniform patch, quality sweep)
+//!     transition: None,           // Option<Transition>: the app's choice, None = the table's
 //! });
 //!
 //! // 2. Tile inspector: λ, m, regular/shuffled, seed, shape view, centroid spectrum + peaks.

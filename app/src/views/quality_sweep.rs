@@ -5,8 +5,8 @@
 //!
 //! # What is measured
 //! The table text the panel receives (`blue`, `step`, `none` or a .thl path), resolved on the
-//! default tiling with its own transition between columns, as `trihex quality` does without
-//! `--transition`; `none` beside it at every count (alone when the table is `none`). The
+//! default tiling, with the app's Transition choice (the table's own by default, as
+//! `trihex quality` without `--transition`); `none` beside it at every count (alone when the table is `none`). The
 //! realizations' root seeds derive from the app's root seed ([`realization_seed`]). A table
 //! baked for a step target is checked against its step bands ([`StepTargets`]), any other
 //! against the blue-noise targets ([`BlueTargets`]), the 2D-peak target against the GBN
@@ -30,7 +30,7 @@ use trihex::lut::sweep::{
     self, BlueTargets, GbnReference, StepTargets, SweepRow, SweepSource, log_counts, realization_seed,
 };
 use trihex::optimize::Target;
-use trihex::sampling::Sampler;
+use trihex::sampling::{Sampler, Transition};
 use trihex::tiling::{LibraryKey, library};
 
 use super::job::{Cancel, Job};
@@ -107,20 +107,35 @@ impl SweepParams {
         } else {
             inputs.table.clone()
         };
+        let transition =
+            inputs.transition.map_or(String::new(), |t| format!(" --transition {}", transition_flag(t)));
         format!(
-            "trihex quality --lut {table} --from {} --to {} --steps {} --seeds {} --seed {}",
+            "trihex quality --lut {table}{transition} --from {} --to {} --steps {} --seeds {} --seed {}",
             self.from, self.to, self.steps, self.seeds, inputs.seed
         )
     }
 }
 
-/// What a sweep's figures depend on besides its [`SweepParams`]: the table and the base seed.
+/// What a sweep's figures depend on besides its [`SweepParams`]: the table, its transition
+/// and the base seed.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SweepInputs {
     /// The table text (`blue`, `step`, `none` or a .thl path), as the panel receives it.
     pub table: String,
+    /// The app's Transition choice (None: the table's own, as `trihex quality` without
+    /// `--transition`).
+    pub transition: Option<Transition>,
     /// The base seed of the realizations (the app's root seed).
     pub seed: u64,
+}
+
+/// The `--transition` value of `transition`.
+fn transition_flag(transition: Transition) -> &'static str {
+    match transition {
+        Transition::Blend => "blend",
+        Transition::PerParent => "per-parent",
+        Transition::Upper => "upper",
+    }
 }
 
 impl SweepInputs {
@@ -130,6 +145,14 @@ impl SweepInputs {
         let mut changed = Vec::new();
         if self.table != current.table {
             changed.push(format!("the table is now {} (this sweep measured {})", current.table, self.table));
+        }
+        if self.transition != current.transition {
+            let name = |t: Option<Transition>| t.map_or("the table's", transition_flag);
+            changed.push(format!(
+                "the transition is now {} (this sweep used {})",
+                name(current.transition),
+                name(self.transition)
+            ));
         }
         if self.seed != current.seed {
             changed.push(format!("the seed is now {} (this sweep used {})", current.seed, self.seed));
@@ -309,7 +332,7 @@ fn measure_all(
     for &n in counts {
         let mut sources = Vec::with_capacity(2);
         if !measured_none {
-            sources.push((name.as_str(), SweepSource::Table(table.as_ref(), None)));
+            sources.push((name.as_str(), SweepSource::Table(table.as_ref(), inputs.transition)));
         }
         sources.push((lut_args::NONE, SweepSource::Centroids));
         for (label, source) in sources {
@@ -719,7 +742,7 @@ mod tests {
     use super::*;
 
     fn inputs(table: &str, seed: u64) -> SweepInputs {
-        SweepInputs { table: table.into(), seed }
+        SweepInputs { table: table.into(), transition: None, seed }
     }
 
     #[test]
@@ -754,6 +777,13 @@ mod tests {
         assert!(table.starts_with("stale: the table is now step (this sweep measured blue)"), "{table}");
         let seed = measured.stale_against(&inputs("blue", 2)).expect("stale");
         assert!(seed.contains("the seed is now 2") && !seed.contains("table"), "{seed}");
+        let upper = SweepInputs { transition: Some(Transition::Upper), ..inputs("blue", 1) };
+        let moved = measured.stale_against(&upper).expect("stale");
+        assert!(moved.contains("the transition is now upper (this sweep used the table's)"), "{moved}");
+        assert_eq!(
+            SweepParams::default().command(&upper),
+            "trihex quality --lut blue --transition upper --from 1000 --to 100000 --steps 16 --seeds 1 --seed 1"
+        );
     }
 
     #[test]

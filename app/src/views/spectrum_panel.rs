@@ -74,6 +74,8 @@ pub struct SpectrumInput<'a> {
     pub table: Option<&'a str>,
     /// The root seed of the sampling (for the uniform patch).
     pub seed: u64,
+    /// The app's Transition choice (None: the table's own), for the quality sweep.
+    pub transition: Option<trihex::sampling::Transition>,
 }
 
 /// The inputs a result depends on (f64 as bits, for exact comparison).
@@ -351,8 +353,11 @@ impl SpectrumPanel {
             result_ui(ui, shown, &mut self.show_target, &self.references);
         }
         self.references_ui(ui);
-        let current =
-            SweepInputs { table: input.table.unwrap_or(lut_args::NONE).to_owned(), seed: input.seed };
+        let current = SweepInputs {
+            table: input.table.unwrap_or(lut_args::NONE).to_owned(),
+            transition: input.transition,
+            seed: input.seed,
+        };
         egui::CollapsingHeader::new("Quality sweep").show(ui, |ui| self.sweep.ui(ui, &current));
     }
 
@@ -582,6 +587,7 @@ mod tests {
                 region: None,
                 table: Some("step"),
                 seed: 1,
+                transition: None,
             };
             let mut harness = Harness::new_ui(|ui| panel.ui(ui, &input));
             let label = wait_for_label(&mut harness, "P_low").expect("the P_low label appears");
@@ -647,6 +653,7 @@ mod tests {
                 region: region.get(),
                 table: None,
                 seed: 1,
+                transition: None,
             };
             panel.ui(ui, &input);
         });
