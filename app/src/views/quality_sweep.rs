@@ -534,7 +534,10 @@ fn result_ui(ui: &mut egui::Ui, r: &SweepResult, current: &SweepInputs) {
             "a step table is checked against its band powers; the blue-noise targets are drawn for reference",
         );
     }
-    let link = ui.scope_id().with("quality-sweep-x");
+    // Every plot shares the x axis and spans the sweep's counts (the anisotropy plot has
+    // points from 10⁵ only).
+    let span = (counts.first().map_or(3.0, log_n), counts.last().map_or(5.0, log_n));
+    let link = (ui.scope_id().with("quality-sweep-x"), span);
     let blue = BlueTargets::default();
     // The table's rows (none when the table is none) and none's, each in its colour.
     let mut series: Vec<(&str, &[SweepRow], Color32)> = Vec::with_capacity(2);
@@ -613,6 +616,25 @@ fn result_ui(ui: &mut egui::Ui, r: &SweepResult, current: &SweepInputs) {
         points: gbn,
     });
     sweep_plot(ui, "quality-sweep-peak-2d", "largest 2D peak", peaks, &[], link);
+    sweep_plot(
+        ui,
+        "quality-sweep-off-ring",
+        "2D peak off the ring",
+        sources(|row| Some(row.peak_2d_off_ring)),
+        &[(format!("target < {} (N ≥ {})", blue.off_ring_max, blue.off_ring_from_n), blue.off_ring_max)],
+        link,
+    );
+    // Reported from 10⁵ points only (single realizations, sweep::ANISOTROPY_FROM_N).
+    if counts.iter().any(|row| row.aniso_mean_db.is_some()) {
+        sweep_plot(
+            ui,
+            "quality-sweep-anisotropy",
+            "mean anisotropy (dB)",
+            sources(|row| row.aniso_mean_db),
+            &[(format!("target ≤ {:+} dB", blue.aniso_max_db), blue.aniso_max_db)],
+            link,
+        );
+    }
 }
 
 /// One curve of a sweep plot: (log10 N, value) points.
@@ -642,16 +664,18 @@ fn curve(
 }
 
 /// One plot against N (log axis) of `curves`, with a dashed horizontal line per target
-/// (legend name, value); x axes linked through `link`.
+/// (legend name, value); x axes linked through `link`, spanning at least `span` (log10 N).
 fn sweep_plot(
     ui: &mut egui::Ui,
     id: &str,
     y_label: &str,
     curves: Vec<Curve>,
     targets: &[(String, f64)],
-    link: egui::Id,
+    (link, span): (egui::Id, (f64, f64)),
 ) {
     Plot::new(id)
+        .include_x(span.0)
+        .include_x(span.1)
         .height(PLOT_HEIGHT)
         .legend(Legend::default())
         .x_axis_label("N (log scale)")
