@@ -100,6 +100,12 @@ pub fn radial_png(path: &Path, title: &str, curve: &RadialCurve, refs: &[RadialC
             .draw()?;
         root.present()?;
     }
+    write_png(path, (w, h), buf)
+}
+
+/// Encodes an RGB buffer of `size` pixels as PNG and writes it at `path` (through a temporary
+/// file): the last step of every plot here.
+fn write_png(path: &Path, (w, h): (u32, u32), buf: Vec<u8>) -> Result<()> {
     let img = image::RgbImage::from_raw(w, h, buf).context("plot buffer has the wrong size")?;
     let mut encoded = Vec::new();
     img.write_to(&mut std::io::Cursor::new(&mut encoded), image::ImageFormat::Png)?;
@@ -192,11 +198,7 @@ pub fn amplitude_png(
         }))?;
         Ok(())
     })?;
-    let img = image::RgbImage::from_raw(w, h, buf).context("plot buffer has the wrong size")?;
-    let mut encoded = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut encoded), image::ImageFormat::Png)?;
-    trihex::atomic_write::write_atomically(path, |f| std::io::Write::write_all(f, &encoded))?;
-    Ok(())
+    write_png(path, (w, h), buf)
 }
 
 /// Size of the quality-sweep plot in pixels.
@@ -326,11 +328,7 @@ pub fn quality_png(
         }
         root.present()?;
     }
-    let img = image::RgbImage::from_raw(w, h, buf).context("plot buffer has the wrong size")?;
-    let mut encoded = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut encoded), image::ImageFormat::Png)?;
-    trihex::atomic_write::write_atomically(path, |f| std::io::Write::write_all(f, &encoded))?;
-    Ok(())
+    write_png(path, (w, h), buf)
 }
 
 /// A tick label of at most three significant digits: `2e5` rather than `200000.0`, `0.03`

@@ -31,6 +31,16 @@ pub enum TransitionArg {
 }
 
 impl TransitionArg {
+    /// The `--transition` value that selects `transition`.
+    pub fn name_of(transition: Transition) -> String {
+        let arg = match transition {
+            Transition::Blend => TransitionArg::Blend,
+            Transition::PerParent => TransitionArg::PerParent,
+            Transition::Upper => TransitionArg::Upper,
+        };
+        arg.to_possible_value().expect("no value is skipped").get_name().to_string()
+    }
+
     /// The library's rule.
     pub fn transition(self) -> Transition {
         match self {
@@ -134,6 +144,16 @@ pub fn resolve(value: &str, library: &RuleLibrary) -> Result<Box<dyn OffsetTable
 /// selects for `library`; `None` for `none`. Errors as [`resolve`]'s.
 pub fn baked_target(value: &str, library: &RuleLibrary) -> Result<Option<String>> {
     Ok(select(value, library)?.map(|s| s.lut().meta().target.clone()))
+}
+
+/// The step edge ν0 (f/√N) of the table `value` selects for `library` when it was baked for a
+/// step target (`step:NU0`, from its metadata); `None` for another target or `none`. Errors
+/// as [`resolve`]'s.
+pub fn step_nu0(value: &str, library: &RuleLibrary) -> Result<Option<f64>> {
+    Ok(match baked_target(value, library)?.map(|t| trihex::optimize::Target::parse(&t)) {
+        Some(Ok(trihex::optimize::Target::Step { nu0 })) => Some(nu0),
+        _ => None,
+    })
 }
 
 /// One line describing the table `value` selects (for reports and file metadata).

@@ -10,7 +10,6 @@ use trihex::lut::sweep::{
     self, BlueTargets, GbnReference, StepTargets, SweepRow, SweepSource, log_counts, realization_seed,
     rho_counts,
 };
-use trihex::optimize::Target;
 use trihex::sampling::{MAX_COUNT, Sampler};
 
 use super::lut_args;
@@ -142,12 +141,8 @@ pub fn run(args: &Args) -> Result<()> {
         bail!("count {n} is out of range (1 to 4·10⁶): lower --to, or --level or --rho-to with --by-rho");
     }
     let table = lut_args::resolve(&args.lut, lib)?;
-    // A step table is checked against its step bands (ν0 from its recorded target), any other
-    // against the blue-noise targets.
-    let step_nu0 = match lut_args::baked_target(&args.lut, lib)?.map(|t| Target::parse(&t)) {
-        Some(Ok(Target::Step { nu0 })) => Some(nu0),
-        _ => None,
-    };
+    // A step table is checked against its step bands, any other against the blue-noise targets.
+    let step_nu0 = lut_args::step_nu0(&args.lut, lib)?;
     let measured_none = lut_args::is_none(&args.lut);
     let name = if measured_none { lut_args::NONE.to_string() } else { args.lut.clone() };
     let transition = args.transition.map(lut_args::TransitionArg::transition);
@@ -175,16 +170,12 @@ pub fn run(args: &Args) -> Result<()> {
         Ok((rows, reference))
     })?;
 
-    let targets = BlueTargets::default();
-    let step_targets = StepTargets::default();
+    let (targets, step_targets) = (BlueTargets::default(), StepTargets::default());
     let misses: Vec<serde_json::Value> = rows
         .iter()
         .filter(|r| r.table == name)
         .filter_map(|r| {
-            let m = match step_nu0 {
-                Some(_) => step_targets.misses(r),
-                None => targets.misses(r, reference.peak_2d_at(r.n)),
-            };
+            let m = sweep::misses(r, step_nu0, &reference);
             (!m.is_empty()).then(|| json!({"n_requested": r.n_requested, "rho": r.rho, "misses": m}))
         })
         .collect();

@@ -29,12 +29,11 @@ use egui_plot::{GridInput, GridMark, HLine, Legend, Line, LineStyle, Plot, PlotP
 use trihex::lut::sweep::{
     self, BlueTargets, GbnReference, StepTargets, SweepRow, SweepSource, log_counts, realization_seed,
 };
-use trihex::optimize::Target;
 use trihex::sampling::{Sampler, Transition};
 use trihex::tiling::{LibraryKey, library};
 
 use super::job::{Cancel, Job};
-use crate::cli::lut_args;
+use crate::cli::lut_args::{self, TransitionArg};
 
 /// The counts a sweep may span (requested samples of the unit square).
 pub const COUNT_RANGE: RangeInclusive<f64> = 16.0..=1e6;
@@ -107,8 +106,9 @@ impl SweepParams {
         } else {
             inputs.table.clone()
         };
-        let transition =
-            inputs.transition.map_or(String::new(), |t| format!(" --transition {}", transition_flag(t)));
+        let transition = inputs
+            .transition
+            .map_or(String::new(), |t| format!(" --transition {}", TransitionArg::name_of(t)));
         format!(
             "trihex quality --lut {table}{transition} --from {} --to {} --steps {} --seeds {} --seed {}",
             self.from, self.to, self.steps, self.seeds, inputs.seed
@@ -129,15 +129,6 @@ pub struct SweepInputs {
     pub seed: u64,
 }
 
-/// The `--transition` value of `transition`.
-fn transition_flag(transition: Transition) -> &'static str {
-    match transition {
-        Transition::Blend => "blend",
-        Transition::PerParent => "per-parent",
-        Transition::Upper => "upper",
-    }
-}
-
 impl SweepInputs {
     /// Why a sweep of `self` no longer describes the `current` inputs, as a sentence for the
     /// user; None while it does.
@@ -147,7 +138,7 @@ impl SweepInputs {
             changed.push(format!("the table is now {} (this sweep measured {})", current.table, self.table));
         }
         if self.transition != current.transition {
-            let name = |t: Option<Transition>| t.map_or("the table's", transition_flag);
+            let name = |t: Option<Transition>| t.map_or("the table's".to_string(), TransitionArg::name_of);
             changed.push(format!(
                 "the transition is now {} (this sweep used {})",
                 name(current.transition),
@@ -234,14 +225,10 @@ impl SweepResult {
     /// The requested counts at which the checked rows miss a target, with the targets missed
     /// (`trihex quality`'s `misses`).
     pub fn misses(&self) -> Vec<(usize, Vec<String>)> {
-        let (blue, step) = (BlueTargets::default(), StepTargets::default());
         self.checked_rows()
             .iter()
             .filter_map(|r| {
-                let m = match self.step_nu0 {
-                    Some(_) => step.misses(r),
-                    None => blue.misses(r, self.reference.peak_2d_at(r.n)),
-                };
+                let m = sweep::misses(r, self.step_nu0, &self.reference);
                 (!m.is_empty()).then_some((r.n_requested, m))
             })
             .collect()
@@ -314,13 +301,8 @@ fn measure_all(
     let start = Instant::now();
     let lib = library(LibraryKey::default()).map_err(|e| format!("default tiling: {e}"))?;
     let table = lut_args::resolve(&inputs.table, lib).map_err(|e| crate::cli::one_line(&e))?;
-    // A step table is checked against its step bands (ν0 from its recorded target), as
-    // `trihex quality` does.
-    let recorded = lut_args::baked_target(&inputs.table, lib).map_err(|e| crate::cli::one_line(&e))?;
-    let step_nu0 = match recorded.map(|t| Target::parse(&t)) {
-        Some(Ok(Target::Step { nu0 })) => Some(nu0),
-        _ => None,
-    };
+    // A step table is checked against its step bands, as `trihex quality` does.
+    let step_nu0 = lut_args::step_nu0(&inputs.table, lib).map_err(|e| crate::cli::one_line(&e))?;
     let measured_none = lut_args::is_none(&inputs.table);
     let name = if measured_none { lut_args::NONE.to_string() } else { inputs.table.clone() };
     let seeds: Vec<u64> = (0..params.seeds).map(|i| realization_seed(inputs.seed, i)).collect();

@@ -26,8 +26,8 @@ use crate::sampling::{OffsetTable, Request, SampleError, Sampler, Transition};
 use crate::seed::splitmix64;
 use crate::spectrum::{
     ANISOTROPY_BAND, AmplitudeMap, Method, P_LOW_F_HI, PEAK_K_LO, Periodogram, anisotropy_stats, band_power,
-    d_max, low_frequency_power, max_peak_amplitude_with, nearest_neighbor_distances, periodogram,
-    radial_peak, radial_spectrum,
+    d_max, low_frequency_power, max_peak_amplitude_with, nearest_rank_quantile, periodogram,
+    planar_nearest_neighbor_distances, radial_peak, radial_spectrum,
 };
 use crate::tiling::traverse::tiles_per_unit_square;
 use crate::tiling::{Root, UniformPlan, sample_centroids_with};
@@ -141,15 +141,13 @@ pub fn realization_seed(seed: u64, i: usize) -> u64 {
     splitmix64(seed.wrapping_add(i as u64))
 }
 
-/// Nearest-neighbour distances of `points` (unit square) in the plane, over d_max(N), of the
-/// points at least [`EDGE_MARGIN`] inside the square, sorted ascending. The points are
-/// halved onto [0, ½)² of the unit torus, where no wrapped image is nearer than ½ (one unit
-/// of the square), so toroidal nearest neighbours are planar ones.
+/// Nearest-neighbour distances of `points` (unit square) in the plane
+/// ([`planar_nearest_neighbor_distances`]), over d_max(N), of the points at least
+/// [`EDGE_MARGIN`] inside the square, sorted ascending.
 pub fn nn_over_dmax(points: &[DVec2]) -> Vec<f64> {
-    let halved: Vec<DVec2> = points.iter().map(|p| *p * 0.5).collect();
-    let scale = 2.0 / d_max(points.len() as f64);
+    let scale = 1.0 / d_max(points.len() as f64);
     let inside = |p: &DVec2| p.min_element() >= EDGE_MARGIN && p.max_element() <= 1.0 - EDGE_MARGIN;
-    let mut out: Vec<f64> = nearest_neighbor_distances(&halved)
+    let mut out: Vec<f64> = planar_nearest_neighbor_distances(points)
         .into_iter()
         .zip(points)
         .filter(|(_, p)| inside(p))
@@ -157,15 +155,6 @@ pub fn nn_over_dmax(points: &[DVec2]) -> Vec<f64> {
         .collect();
     out.sort_by(f64::total_cmp);
     out
-}
-
-/// The `q`-quantile (0 ≤ q ≤ 1) of sorted `values` (nearest rank); NaN if empty.
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let i = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
-    sorted[i]
 }
 
 /// What a sweep samples through: a table, or none (`trihex sample --lut none`: every tile
@@ -245,9 +234,9 @@ pub fn measure_sets(
             aniso = Some(aniso.map_or(mean, |a| a.max(mean)));
         }
         let nn = nn_over_dmax(set);
-        nn_min = nn_min.min(quantile(&nn, 0.0));
-        nn_p1 = nn_p1.min(quantile(&nn, 0.01));
-        nn_p5 = nn_p5.min(quantile(&nn, 0.05));
+        nn_min = nn_min.min(nearest_rank_quantile(&nn, 0.0));
+        nn_p1 = nn_p1.min(nearest_rank_quantile(&nn, 0.01));
+        nn_p5 = nn_p5.min(nearest_rank_quantile(&nn, 0.05));
         sum = Some(match sum {
             None => p,
             Some(mut acc) => {
@@ -404,6 +393,17 @@ impl BlueTargets {
     }
 }
 
+/// The targets `row` misses, each as a short text (empty if it meets them all): its step
+/// bands ([`StepTargets`]) when the sweep measures a step table of edge `step_nu0`, the
+/// blue-noise targets ([`BlueTargets`], the 2D peak against `reference`) otherwise. Shared by
+/// `trihex quality` and the app's quality sweep.
+pub fn misses(row: &SweepRow, step_nu0: Option<f64>, reference: &GbnReference) -> Vec<String> {
+    match step_nu0 {
+        Some(_) => StepTargets::default().misses(row),
+        None => BlueTargets::default().misses(row, reference.peak_2d_at(row.n)),
+    }
+}
+
 /// The figures on which `table` is worse than `none` at the same count (P_low, the 1st
 /// percentile of nearest neighbours, the largest 2D peak off the ring, anisotropy where both
 /// report it), each as a short text; empty when the table is nowhere worse. Shared by
@@ -516,17 +516,24 @@ mod tests {
         let hex = hexagonal_lattice(4096);
         let nn = nn_over_dmax(&hex);
         assert!(nn.len() > 3600 && nn.len() < 4096, "edge band left out: {}", nn.len());
-        assert!((quantile(&nn, 0.0) - 1.0).abs() < 0.03 && (quantile(&nn, 1.0) - 1.0).abs() < 0.03);
+        assert!(
+            (nearest_rank_quantile(&nn, 0.0) - 1.0).abs() < 0.03
+                && (nearest_rank_quantile(&nn, 1.0) - 1.0).abs() < 0.03
+        );
         let white = white_noise(20_000, 3);
         let nn = nn_over_dmax(&white);
         let expect = (-(0.99f64.ln()) / (std::f64::consts::PI * 20_000.0)).sqrt() / d_max(20_000.0);
-        assert!((quantile(&nn, 0.01) - expect).abs() < 0.2 * expect, "{} vs {expect}", quantile(&nn, 0.01));
+        assert!(
+            (nearest_rank_quantile(&nn, 0.01) - expect).abs() < 0.2 * expect,
+            "{} vs {expect}",
+            nearest_rank_quantile(&nn, 0.01)
+        );
         // Two points at opposite edges are not neighbours (a torus would make them so).
         let pair =
             [DVec2::new(0.001, 0.5), DVec2::new(0.999, 0.5), DVec2::new(0.5, 0.5), DVec2::new(0.5, 0.6)];
-        let d = nearest_neighbor_distances(&pair.map(|p| p * 0.5));
-        assert!((d[0] * 2.0 - 0.499).abs() < 1e-9, "{d:?}");
-        assert!(quantile(&[], 0.5).is_nan());
+        let d = planar_nearest_neighbor_distances(&pair);
+        assert!((d[0] - 0.499).abs() < 1e-9, "{d:?}");
+        assert!(nearest_rank_quantile(&[], 0.5).is_nan());
     }
 
     /// The centroid table at an integer and a fractional ρ gives finite figures, the same for

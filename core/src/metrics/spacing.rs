@@ -14,7 +14,7 @@ use serde::Serialize;
 use super::{MetricsError, validate};
 use crate::DVec2;
 use crate::density::DensityGrid;
-use crate::spectrum::nearest_neighbor_distances;
+use crate::spectrum::{nearest_rank_quantile, planar_nearest_neighbor_distances};
 
 /// Points where the local density is below this fraction of the maximum are left out.
 pub const LOW_DENSITY: f64 = 0.05;
@@ -78,16 +78,13 @@ pub fn local_spacing(points: &[DVec2], density: &DensityGrid) -> Result<LocalSpa
         }
         rho
     };
-    // Planar distances: the domain (longest side 1) halved onto [0, ½)² of the unit torus,
-    // where no wrapped image is nearer than ½.
-    let halved: Vec<DVec2> = points.iter().map(|p| *p * 0.5).collect();
     let inside = |p: DVec2| {
         p.x >= EDGE_MARGIN
             && p.y >= EDGE_MARGIN
             && p.x <= domain.width - EDGE_MARGIN
             && p.y <= domain.height - EDGE_MARGIN
     };
-    let mut ratios: Vec<f64> = nearest_neighbor_distances(&halved)
+    let mut ratios: Vec<f64> = planar_nearest_neighbor_distances(points)
         .into_iter()
         .zip(points)
         .filter(|(_, p)| inside(**p))
@@ -95,18 +92,12 @@ pub fn local_spacing(points: &[DVec2], density: &DensityGrid) -> Result<LocalSpa
             let rho = local(*p);
             (rho >= LOW_DENSITY * max && rho > 0.0).then(|| {
                 let count_density = n * rho / integral;
-                2.0 * d / (2.0 / (3f64.sqrt() * count_density)).sqrt()
+                d / (2.0 / (3f64.sqrt() * count_density)).sqrt()
             })
         })
         .collect();
     ratios.sort_by(f64::total_cmp);
-    let q = |f: f64| {
-        if ratios.is_empty() {
-            f64::NAN
-        } else {
-            ratios[((f * ratios.len() as f64).ceil() as usize).clamp(1, ratios.len()) - 1]
-        }
-    };
+    let q = |f: f64| nearest_rank_quantile(&ratios, f);
     Ok(LocalSpacing {
         counted: ratios.len(),
         nn_local_min: q(0.0),

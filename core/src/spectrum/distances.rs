@@ -142,6 +142,27 @@ pub fn nearest_neighbor_distances(points: &[DVec2]) -> Vec<f64> {
     out
 }
 
+/// The nearest-neighbour distance of every point in the **plane** (not on the torus), in input
+/// order, for points of a domain whose longer side is at most 1 (the unit square, an image's
+/// domain). The points are halved onto [0, ½)² of the unit torus, where no wrapped image is
+/// nearer than ½ (one unit of the domain), so toroidal nearest neighbours are planar ones.
+pub fn planar_nearest_neighbor_distances(points: &[DVec2]) -> Vec<f64> {
+    let halved: Vec<DVec2> = points.iter().map(|p| *p * 0.5).collect();
+    let mut out = nearest_neighbor_distances(&halved);
+    out.iter_mut().for_each(|d| *d *= 2.0);
+    out
+}
+
+/// The `q`-quantile (0 ≤ q ≤ 1) of ascending `sorted` values by nearest rank (q = 0: the
+/// minimum); NaN if empty.
+pub fn nearest_rank_quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
+    sorted[i]
+}
+
 /// Cells per side for about one point per cell (capped at 4096 so the grid stays small).
 fn grid_side_for(n: usize) -> usize {
     ((n as f64).sqrt() as usize).clamp(1, 4096)

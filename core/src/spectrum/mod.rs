@@ -17,7 +17,10 @@ mod radial;
 mod scalars;
 
 pub use curve_file::{CURVE_HEADER, CurveFileError, RadialCurve, read_curve_csv, write_curve_csv};
-pub use distances::{Spacing, d_max, nearest_neighbor_distances, spacing};
+pub use distances::{
+    Spacing, d_max, nearest_neighbor_distances, nearest_rank_quantile, planar_nearest_neighbor_distances,
+    spacing,
+};
 pub use pcf::{PairCorrelation, PcfError, pair_correlation};
 pub use peak::{AmplitudeMap, PeakAmplitude, max_peak_amplitude, peaks_above};
 pub use peak::{max_peak_amplitude_naive, max_peak_amplitude_with};
