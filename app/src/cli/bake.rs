@@ -18,6 +18,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
+use trihex::lut::path_bake::{PathBounds, bake_paths};
+use trihex::lut::paths::Paths;
 use trihex::lut::{
     BakeError, BakeParams, KernelWidth, KeyDesign, Objective, OffsetLut, Progress, bake, bake_meta, decode,
     rebake, write_lut,
@@ -66,7 +68,7 @@ pub struct Args {
     /// Re-bake only --columns of this table (baked for the same --target and tiling) and keep
     /// its other columns: columns are baked independently, so this equals a whole bake with
     /// these parameters wherever the kept columns' windows and parameters are the table's own.
-    #[arg(long, value_name = "FILE.thl", requires = "columns")]
+    #[arg(long, value_name = "FILE.thl")]
     from: Option<PathBuf>,
     /// The rank-range columns to re-bake with --from: numbers and ranges, e.g. `1-17` or
     /// `1,9,18-20` (each in 1 … λ − 1).
@@ -139,6 +141,17 @@ pub struct Args {
     /// column (about as long as the column's descent). Not with --warm-start; see README.
     #[arg(long, conflicts_with = "warm_start")]
     gbn_start: bool,
+    /// With --from (and no --columns): bake before/after path sets over the table's columns
+    /// for `--transition paths`, before sets for the intervals up to column B and after sets
+    /// up to column A (`B:A`, 0 ≤ B ≤ A ≤ λ − 1, e.g. `12:24`), each optimized for the
+    /// mixtures of parents before and after their own passage at --path-fractions rank
+    /// ranges per interval. The columns are kept; the table's transition becomes `paths`.
+    /// See docs/quality-sweep.md.
+    #[arg(long, value_name = "B:A", requires = "from", conflicts_with_all = ["columns", "between", "lattice_guard", "warm_start", "gbn_start"])]
+    paths: Option<String>,
+    /// With --paths: fractional rank ranges per interval, t = k/(K + 1), k = 1 … K (1 … 15).
+    #[arg(long, value_name = "K", default_value_t = 7, requires = "paths")]
+    path_fractions: usize,
     /// The sampler's --transition the table is baked for (recorded in its metadata): with
     /// --between, the fractional ranges are optimized as that transition samples them;
     /// `per-parent` also leaves out the halfway lattice guard, which models the blend.
@@ -221,6 +234,12 @@ pub fn run(args: &Args) -> Result<()> {
     params.warm_start = args.warm_start;
     params.gbn_start = args.gbn_start;
     let lib = args.tiling.library()?;
+    if args.from.is_some() && args.columns.is_none() && args.paths.is_none() {
+        bail!("--from: give --columns (the columns to re-bake) or --paths (path sets over its columns)");
+    }
+    if let Some(text) = &args.paths {
+        return run_paths(args, text, lib, &target, &params);
+    }
     let base = match (&args.from, &args.columns) {
         (Some(path), Some(list)) => {
             Some(Base::read(path, list, lib, &target, key.is_some().then_some(design))?)
@@ -298,6 +317,106 @@ pub fn run(args: &Args) -> Result<()> {
             lut.rows(),
             design.name(),
             target.to_text()
+        );
+    }
+    Ok(())
+}
+
+/// `trihex bake --from T --paths B:A`: the path sets over `T`'s columns, written with them.
+fn run_paths(
+    args: &Args,
+    text: &str,
+    lib: &'static RuleLibrary,
+    target: &Target,
+    params: &BakeParams,
+) -> Result<()> {
+    let lambda = lib.subdivision().lambda() as usize;
+    let bounds = text
+        .split_once(':')
+        .and_then(|(b, a)| Some((b.trim().parse::<usize>().ok()?, a.trim().parse::<usize>().ok()?)))
+        .with_context(|| format!("--paths {text}: expected B:A, two column numbers, e.g. 12:24"))?;
+    Paths::check_bounds(bounds.0, bounds.1, lambda).with_context(|| format!("--paths {text}"))?;
+    if bounds.1 == 0 {
+        bail!("--paths {text}: no interval to bake (A is 0)");
+    }
+    if !(1..=PathBounds::MAX_FRACTIONS).contains(&args.path_fractions) {
+        bail!("--path-fractions {}: must be 1 … {}", args.path_fractions, PathBounds::MAX_FRACTIONS);
+    }
+    let bounds = PathBounds { before_to: bounds.0, after_to: bounds.1, fractions: args.path_fractions };
+    let path = args.from.as_ref().expect("--paths requires --from");
+    let bytes = std::fs::read(path).with_context(|| format!("--from {}", path.display()))?;
+    let base = decode(lib, &bytes).with_context(|| format!("--from {}", path.display()))?;
+    if base.meta().target != target.to_text() {
+        bail!(
+            "--from {}: the table was baked for target {}, not {}",
+            path.display(),
+            base.meta().target,
+            target.to_text()
+        );
+    }
+    let crc = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().expect("4 bytes"));
+    let objective = objective(target, args.gbn_sigma.as_deref(), "--gbn-sigma")?;
+    let mut outputs = Outputs::check(vec![("-o", args.output.clone())])?;
+    let mut meta = base.meta().clone();
+    meta.params = format!(
+        "{} {} path_bake=[{} {}] over crc={crc:08x} transition=paths",
+        meta.params,
+        bounds.describe(),
+        objective.describe(),
+        params.describe()
+    );
+    meta.version = env!("CARGO_PKG_VERSION").to_string();
+    CANCEL.store(false, Ordering::SeqCst);
+    ctrlc::set_handler(|| {
+        if CANCEL.swap(true, Ordering::SeqCst) {
+            eprintln!("\ntrihex: error: bake cancelled (Ctrl-C); no table written");
+            std::process::exit(130);
+        }
+    })
+    .context("installing the Ctrl-C handler")?;
+    let bar = progress_bar();
+    let start = Instant::now();
+    let mut log = ProgressLog::new(!std::io::stderr().is_terminal(), start);
+    let show = |p: &Progress| {
+        if bar.length() != Some(p.total.max(1)) {
+            bar.set_length(p.total.max(1));
+        }
+        bar.set_position(p.done.min(p.total));
+        bar.set_message(format!("interval to column {}", p.column));
+        log.report(p);
+    };
+    let baked = bake_paths(lib, &base, &objective, params, bounds, &CANCEL, show);
+    bar.finish_and_clear();
+    let paths = match baked {
+        Ok(paths) => paths,
+        Err(BakeError::Cancelled) => {
+            bail!("bake cancelled (Ctrl-C); no table written to {}", args.output.display())
+        }
+        Err(e) => return Err(e).context("baking path sets"),
+    };
+    let lut = OffsetLut::from_fixed(lib, base.design(), base.fixed(), meta)?.with_paths(paths)?;
+    let seconds = start.elapsed().as_secs_f64();
+    outputs.write("-o", |p| Ok(write_lut(p, lib, &lut)?))?;
+    let bytes = std::fs::metadata(&args.output)
+        .map(|m| m.len())
+        .with_context(|| args.output.display().to_string())?;
+    let summary = serde_json::json!({
+        "file": args.output.display().to_string(),
+        "bytes": bytes,
+        "rows": lut.rows(),
+        "key": base.design().name(),
+        "target": target.to_text(),
+        "seconds": (seconds * 1e3).round() / 1e3,
+        "seed": args.seed,
+    });
+    if args.json {
+        print_object(&summary, true);
+    } else {
+        println!(
+            "baked path sets {} into {} ({bytes} bytes, {} rows) in {seconds:.1} s",
+            text,
+            args.output.display(),
+            lut.rows()
         );
     }
     Ok(())

@@ -28,6 +28,10 @@ pub enum TransitionArg {
     PerParent,
     /// Every parent reads the upper column alone, the rank that column adds in some parents.
     Upper,
+    /// Each parent on its own path through the table's baked before/after sets (`bake
+    /// --paths`); a table without them: each parent wholly in one column, switching at its
+    /// own dither.
+    Paths,
 }
 
 impl TransitionArg {
@@ -37,6 +41,7 @@ impl TransitionArg {
             Transition::Blend => TransitionArg::Blend,
             Transition::PerParent => TransitionArg::PerParent,
             Transition::Upper => TransitionArg::Upper,
+            Transition::Paths => TransitionArg::Paths,
         };
         arg.to_possible_value().expect("no value is skipped").get_name().to_string()
     }
@@ -47,6 +52,7 @@ impl TransitionArg {
             TransitionArg::Blend => Transition::Blend,
             TransitionArg::PerParent => Transition::PerParent,
             TransitionArg::Upper => Transition::Upper,
+            TransitionArg::Paths => Transition::Paths,
         }
     }
 }

@@ -77,9 +77,10 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = ThresholdArg::ParentMean)]
     threshold: ThresholdArg,
     /// How a parent's samples move between two columns of the offset table as the density
-    /// rises: `blend` (every parent at the same mix) or `per-parent` (each parent passes on
-    /// its own; see README). Default: the one the table was baked for (`per-parent` for
-    /// `blue`, `blend` for `step`, `none` and tables baked without `bake --transition`).
+    /// rises: `blend` (every parent at the same mix), `per-parent` (each parent passes on
+    /// its own), `upper` or `paths` (each parent on its own path through the table's baked
+    /// before/after sets; see docs/quality-sweep.md). Default: the one the table was baked for
+    /// (`paths` for `blue`, `blend` for `step`, `none` and tables baked without a transition).
     #[arg(long, value_enum)]
     transition: Option<lut_args::TransitionArg>,
     #[command(flatten)]

@@ -72,9 +72,10 @@ pub struct Args {
     #[arg(long, value_name = "blue|step|none|FILE.thl")]
     lut: Option<String>,
     /// How a parent's dots move between two columns of the offset table as the density
-    /// rises: `blend` (every parent at the same mix) or `per-parent` (each parent passes on
-    /// its own; see README). Default: the one the table was baked for (`per-parent` for
-    /// `blue`, `blend` for `step`, `none` and tables baked without `bake --transition`).
+    /// rises: `blend` (every parent at the same mix), `per-parent` (each parent passes on
+    /// its own), `upper` or `paths` (each parent on its own path through the table's baked
+    /// before/after sets; see docs/quality-sweep.md). Default: the one the table was baked for
+    /// (`paths` for `blue`, `blend` for `step`, `none` and tables baked without a transition).
     #[arg(long, value_enum)]
     transition: Option<lut_args::TransitionArg>,
     /// Page size: A0–A6, Letter, Legal (turned to the image's orientation, see

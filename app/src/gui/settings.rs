@@ -163,15 +163,18 @@ pub enum TransitionSetting {
     PerParent,
     /// Every parent at the upper column alone (`--transition upper`).
     Upper,
+    /// Each parent on its own path through the table's before/after sets (`--transition paths`).
+    Paths,
 }
 
 impl TransitionSetting {
     /// Every choice with its label, in the order the window lists them.
-    pub const ALL: [(TransitionSetting, &'static str); 4] = [
+    pub const ALL: [(TransitionSetting, &'static str); 5] = [
         (TransitionSetting::Table, "the table's"),
         (TransitionSetting::Blend, "blend"),
         (TransitionSetting::PerParent, "per parent"),
         (TransitionSetting::Upper, "upper column"),
+        (TransitionSetting::Paths, "paths"),
     ];
 
     /// The sampler's [`trihex::sampling::Request::transition`] (None: the table's).
@@ -181,6 +184,7 @@ impl TransitionSetting {
             TransitionSetting::Blend => Some(Transition::Blend),
             TransitionSetting::PerParent => Some(Transition::PerParent),
             TransitionSetting::Upper => Some(Transition::Upper),
+            TransitionSetting::Paths => Some(Transition::Paths),
         }
     }
 

@@ -242,8 +242,8 @@ fn the_level_limit_caps_the_dots_levels() {
 }
 
 /// The Transition choice reaches the sampler: with `blue`, "the table's" (the default) puts the
-/// dots where "per parent" does, since the table's metadata names it, and "blend" and "upper
-/// column" elsewhere (the control: most of the cat's dots sit between two columns).
+/// dots where "paths" does, since the table's metadata names it, and "blend", "per parent" and
+/// "upper column" elsewhere (the control: most of the cat's dots sit between two columns).
 #[test]
 fn the_transition_choice_moves_the_dots_between_columns() {
     let mut h = harness(quick());
@@ -253,8 +253,9 @@ fn the_transition_choice_moves_the_dots_between_columns() {
     let baked = h.state().shown_points();
     for (choice, same) in [
         (TransitionSetting::Blend, false),
-        (TransitionSetting::PerParent, true),
+        (TransitionSetting::PerParent, false),
         (TransitionSetting::Upper, false),
+        (TransitionSetting::Paths, true),
     ] {
         let g0 = h.state().points_generation();
         h.state_mut().settings.transition = choice;

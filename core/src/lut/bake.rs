@@ -291,6 +291,7 @@ impl BakeParams {
             Transition::Blend => {}
             Transition::PerParent => line.push_str(" transition=per-parent"),
             Transition::Upper => line.push_str(" transition=upper"),
+            Transition::Paths => line.push_str(" transition=paths"),
         }
         line
     }
@@ -417,6 +418,9 @@ pub enum BakeError {
     /// The GBN start ([`BakeParams::gbn_start`]) could not be computed.
     #[error("bake GBN start: {0}")]
     Start(OptimizeError),
+    /// Path sets out of range ([`super::path_bake`]).
+    #[error(transparent)]
+    Paths(#[from] super::paths::PathsError),
     /// Cancelled by the caller.
     #[error("bake cancelled")]
     Cancelled,
@@ -803,13 +807,13 @@ pub fn check_params(params: &BakeParams, objective: &Objective) -> Result<(), Ba
 
 /// The optimizer state of one objective (for every column: the GBN kernel width is looked up
 /// per column).
-enum Forces {
+pub(super) enum Forces {
     Gbn { sigma: KernelWidth, step: f64, final_step_ratio: f64 },
     Pcf { forces: PairForces, step: f64 },
 }
 
 impl Forces {
-    fn new(objective: &Objective) -> Result<Forces, BakeError> {
+    pub(super) fn new(objective: &Objective) -> Result<Forces, BakeError> {
         Ok(match objective {
             &Objective::Gbn { ref sigma, step, final_step_ratio } => {
                 Forces::Gbn { sigma: sigma.clone(), step, final_step_ratio }
@@ -825,7 +829,7 @@ impl Forces {
 
     /// Forces at `points` (torus units, mean spacing `spacing`) of rank-range column
     /// `column`, g counted around `mask`.
-    fn compute(
+    pub(super) fn compute(
         &self,
         column: usize,
         grid: &mut TorusGrid,
@@ -849,7 +853,7 @@ impl Forces {
 
     /// The factor turning iteration `t`'s mean slot forces into moves (torus units) in
     /// column `column`, given the RMS force over the counted points.
-    fn step(&self, column: usize, t: usize, iterations: usize, spacing: f64, rms: f64) -> f64 {
+    pub(super) fn step(&self, column: usize, t: usize, iterations: usize, spacing: f64, rms: f64) -> f64 {
         match *self {
             Forces::Gbn { ref sigma, step, final_step_ratio } => {
                 GbnParams { iterations, sigma_factor: sigma.at(column), step, final_step_ratio }.step_at(t)

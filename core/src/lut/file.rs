@@ -26,8 +26,17 @@
 //!            2·c·U_c       the distinct segments, in order of first use: c entries
 //!                          (ranks 0 … c−1), each x i8, y i8 (steps of q_c from the start
 //!                          position, see table::quantum)
+//! (version 4 only: the path sets of [`super::paths`])
+//!          4             B_to: the last upper column with before sets (u32, 0 or 2 … A_to)
+//!          4             A_to: the last upper column with after sets (u32, 0 or 2 … λ−1)
+//!          …             per upper column c = 2 … A_to: B_c's section if c ≤ B_to (segments
+//!                        of c−1 entries, q_{c−1} steps from column c−1's start), then A_c's
+//!                        (segments of c entries, q_c steps from the child's centroid), each
+//!                        laid out as a column's section above
 //! end−4    4             CRC-32 (IEEE) of every byte before it
 //! ```
+//!
+//! A table without path sets is written as version 3, one with them as version 4.
 //!
 //! A row's column-c segment (the offsets of the c children of a parent in rank range c) is
 //! stored once however many rows share it. A fine key has many rows whose low or high
@@ -56,8 +65,9 @@ use crate::tiling::library_file::encode as encode_library;
 
 /// Magic bytes opening a table file.
 pub const MAGIC: &[u8; 8] = b"TRIHEXLT";
-/// The format version this build writes.
-pub const VERSION: u32 = 3;
+/// The newest format version this build writes (a table with path sets; one without is
+/// written as version 3).
+pub const VERSION: u32 = 4;
 /// The oldest format version this build reads (version 1: no row index).
 pub const OLDEST_VERSION: u32 = 1;
 /// Bytes before the metadata.
@@ -139,7 +149,8 @@ pub fn encode(library: &RuleLibrary, lut: &OffsetLut) -> Vec<u8> {
     let per_row = entries_per_row(lambda as usize);
     let mut out = Vec::with_capacity(HEADER + meta.len() + lut.stored_bytes() + 4);
     out.extend_from_slice(MAGIC);
-    for v in [VERSION, lambda, library.shapes().polyhexes().cell_count() as u32, library.rules().len() as u32]
+    let version = if lut.paths().is_some() { VERSION } else { 3 };
+    for v in [version, lambda, library.shapes().polyhexes().cell_count() as u32, library.rules().len() as u32]
     {
         out.extend_from_slice(&v.to_le_bytes());
     }
@@ -154,20 +165,51 @@ pub fn encode(library: &RuleLibrary, lut: &OffsetLut) -> Vec<u8> {
     let fixed = lut.fixed();
     for column in 1..lambda as usize {
         let first = entry(column, 0);
-        let segments = fixed.chunks_exact(per_row).map(|row| &row[first..first + column]);
-        let (index, distinct) = first_use_index(segments);
-        out.extend_from_slice(&(distinct.len() as u32).to_le_bytes());
-        if index_width(distinct.len()) == 2 {
-            index.iter().for_each(|&i| out.extend_from_slice(&(i as u16).to_le_bytes()));
-        } else {
-            index.iter().for_each(|&i| out.extend_from_slice(&i.to_le_bytes()));
-        }
-        for v in distinct.into_iter().flatten() {
-            out.extend_from_slice(&[v[0] as u8, v[1] as u8]);
+        write_section(&mut out, fixed.chunks_exact(per_row).map(|row| &row[first..first + column]));
+    }
+    if let Some(paths) = lut.paths() {
+        out.extend_from_slice(&(paths.before_to() as u32).to_le_bytes());
+        out.extend_from_slice(&(paths.after_to() as u32).to_le_bytes());
+        for (at, len) in path_segments(paths.before_to(), paths.after_to()) {
+            write_section(
+                &mut out,
+                paths.fixed().chunks_exact(paths.per_row()).map(|row| &row[at..at + len]),
+            );
         }
     }
     let crc = crc32fast::hash(&out);
     out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
+/// One section: the distinct count, the index and the distinct segments of `segments` (one
+/// per row).
+fn write_section<'a>(out: &mut Vec<u8>, segments: impl Iterator<Item = &'a [[i8; 2]]>) {
+    let (index, distinct) = first_use_index(segments);
+    out.extend_from_slice(&(distinct.len() as u32).to_le_bytes());
+    if index_width(distinct.len()) == 2 {
+        index.iter().for_each(|&i| out.extend_from_slice(&(i as u16).to_le_bytes()));
+    } else {
+        index.iter().for_each(|&i| out.extend_from_slice(&i.to_le_bytes()));
+    }
+    for v in distinct.into_iter().flatten() {
+        out.extend_from_slice(&[v[0] as u8, v[1] as u8]);
+    }
+}
+
+/// The path sets' segments within a row, in file order: (start, entries) of B_c (c ≤
+/// `before_to`) and A_c for c = 2 … `after_to`.
+fn path_segments(before_to: usize, after_to: usize) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut at = 0;
+    for c in 2..=after_to {
+        if c <= before_to {
+            out.push((at, c - 1));
+            at += c - 1;
+        }
+        out.push((at, c));
+        at += c;
+    }
     out
 }
 
@@ -183,13 +225,14 @@ enum Layout {
     Rows(usize),
     /// Version 2: the row index (u32 per row) at `index`, then `distinct` whole rows.
     DistinctRows { index: usize, distinct: usize },
-    /// Version 3: one section per column 1 … λ − 1.
-    Columns(Vec<Section>),
+    /// Versions 3 and 4: one section per column 1 … λ − 1, then (version 4) the path sets'
+    /// bounds (B_to, A_to) and sections.
+    Columns(Vec<Section>, Option<((usize, usize), Vec<Section>)>),
 }
 
-/// One column's part of a version-3 file.
+/// One column's (or path set's) part of a version-3 or 4 file.
 struct Section {
-    /// The column c (1 … λ − 1): its segments have c entries.
+    /// Entries per segment (a column c: c).
     column: usize,
     /// Its distinct segments U_c.
     distinct: usize,
@@ -225,17 +268,43 @@ fn layout(
             Ok((Layout::DistinctRows { index: start + 4, distinct }, end))
         }
         _ => {
-            let mut sections = Vec::with_capacity(lambda - 1);
             let mut at = start;
-            for column in 1..lambda {
-                let distinct = count_at(at)?;
-                if distinct == 0 || distinct > rows {
-                    return Err(LutFileError::Field { field: "distinct segments", value: distinct as u64 });
+            let read = |at: &mut usize,
+                        lengths: &mut dyn Iterator<Item = usize>|
+             -> Result<Vec<Section>, LutFileError> {
+                let mut sections = Vec::new();
+                for column in lengths {
+                    let at = &mut *at;
+                    let distinct = count_at(*at)?;
+                    if distinct == 0 || distinct > rows {
+                        return Err(LutFileError::Field {
+                            field: "distinct segments",
+                            value: distinct as u64,
+                        });
+                    }
+                    sections.push(Section { column, distinct, index: *at + 4 });
+                    *at += 4 + index_width(distinct) * rows + 2 * column * distinct;
                 }
-                sections.push(Section { column, distinct, index: at + 4 });
-                at += 4 + index_width(distinct) * rows + 2 * column * distinct;
-            }
-            Ok((Layout::Columns(sections), at))
+                Ok(sections)
+            };
+            let sections = read(&mut at, &mut (1..lambda))?;
+            let paths = if version >= 4 {
+                if bytes.len() < at + 12 {
+                    return Err(LutFileError::Length { got: bytes.len(), expected: at + 12 });
+                }
+                let word =
+                    |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().expect("4 bytes")) as usize;
+                let (before_to, after_to) = (word(at), word(at + 4));
+                super::paths::Paths::check_bounds(before_to, after_to, lambda)
+                    .map_err(|_| LutFileError::Field { field: "path set bounds", value: after_to as u64 })?;
+                at += 8;
+                let lengths = path_segments(before_to, after_to);
+                let sections = read(&mut at, &mut lengths.iter().map(|&(_, len)| len))?;
+                Some(((before_to, after_to), sections))
+            } else {
+                None
+            };
+            Ok((Layout::Columns(sections, paths), at))
         }
     }
 }
@@ -313,9 +382,43 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
             let stored: Vec<Vec<[i8; 2]>> = stored.iter().map(|row| pairs(row)).collect();
             index.iter().flat_map(|&i| stored[i].iter().copied()).collect()
         }
-        Layout::Columns(sections) => {
-            let mut data = vec![[0i8; 2]; rows * per_row];
-            for Section { column, distinct, index } in sections {
+        Layout::Columns(sections, paths) => {
+            let data = read_sections(bytes, &sections, rows, per_row, |s| entry(s.column, 0));
+            let lut = OffsetLut::from_fixed(library, design, data?, meta)?;
+            return match paths {
+                None => Ok(lut),
+                Some(((before_to, after_to), sections)) => {
+                    let per_row = super::paths::Paths::entries_per_row(before_to, after_to);
+                    let starts = path_segments(before_to, after_to);
+                    let mut next = starts.iter();
+                    let data = read_sections(bytes, &sections, rows, per_row, |_| {
+                        next.next().expect("one per section").0
+                    })?;
+                    let paths = super::paths::Paths::from_fixed(before_to, after_to, lambda, rows, data)
+                        .map_err(|e| LutFileError::Meta(e.to_string()))?;
+                    Ok(lut.with_paths(paths)?)
+                }
+            };
+        }
+    };
+    Ok(OffsetLut::from_fixed(library, design, data, meta)?)
+}
+
+/// The entries of `sections` (one segment per row each), placed in rows of `per_row` entries
+/// at `first(section)`; every index checked.
+fn read_sections(
+    bytes: &[u8],
+    sections: &[Section],
+    rows: usize,
+    per_row: usize,
+    mut first: impl FnMut(&Section) -> usize,
+) -> Result<Vec<[i8; 2]>, LutFileError> {
+    let pairs = |b: &[u8]| b.chunks_exact(2).map(|c| [c[0] as i8, c[1] as i8]).collect::<Vec<_>>();
+    let mut data = vec![[0i8; 2]; rows * per_row];
+    {
+        {
+            for section in sections {
+                let &Section { column, distinct, index } = section;
                 let width = index_width(distinct);
                 let segments_at = index + width * rows;
                 let stored: Vec<&[u8]> = bytes[segments_at..segments_at + 2 * column * distinct]
@@ -335,15 +438,14 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
                 )?;
                 // Each distinct segment decoded once, then copied to every row that has it.
                 let stored: Vec<Vec<[i8; 2]>> = stored.iter().map(|segment| pairs(segment)).collect();
-                let first = entry(column, 0);
+                let first = first(section);
                 for (row, &i) in data.chunks_exact_mut(per_row).zip(&index) {
                     row[first..first + column].copy_from_slice(&stored[i]);
                 }
             }
-            data
         }
-    };
-    Ok(OffsetLut::from_fixed(library, design, data, meta)?)
+    }
+    Ok(data)
 }
 
 /// `items` as an index per item into the distinct ones, numbered in order of first use.

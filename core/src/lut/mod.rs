@@ -6,6 +6,8 @@
 //! - [`file`](mod@file): the versioned, checksummed table file.
 //! - [`window`]: patches of the tiling the bake optimizes.
 //! - [`bake`](mod@bake): the tied-parameter optimization that fills a table.
+//! - [`paths`]: before/after sets, where a parent's children sit between two columns.
+//! - [`path_bake`]: baking those sets for the mixtures of parents they meet.
 //! - [`noise_start`]: starting a bake from the GBN optimizer's output instead of a lattice.
 //! - [`peaks`]: keeping a bake from crystallizing (spurious spectral peaks).
 //! - [`lattice_guard`]: keeping a bake's points off the tiling's own hex lattices.
@@ -20,6 +22,8 @@ pub mod kernel_width;
 pub mod key;
 pub mod lattice_guard;
 pub mod noise_start;
+pub mod path_bake;
+pub mod paths;
 pub mod peaks;
 pub mod shipped;
 pub mod sweep;
@@ -38,3 +42,6 @@ mod study_tests;
 
 #[cfg(test)]
 pub(crate) mod tests;
+
+#[cfg(test)]
+mod path_tests;

@@ -120,9 +120,11 @@ mod tests {
             let table = load(name, default).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(table.lambda(), 37, "{name}");
             assert!(about(name).is_some());
-            // Stored in the current format, canonically (what `trihex bake` writes).
+            // Stored in the current format, canonically (what `trihex bake` writes: version 4
+            // with path sets, 3 without).
             let stored = bytes(name).unwrap();
-            assert_eq!(stored[8..12], crate::lut::file::VERSION.to_le_bytes(), "{name}: format version");
+            let version = if table.paths().is_some() { crate::lut::file::VERSION } else { 3 };
+            assert_eq!(stored[8..12], version.to_le_bytes(), "{name}: format version");
             assert!(crate::lut::encode(default, table) == stored, "{name}: not canonical");
         }
         // Controls: another tiling, an unknown name, and the bytes of a damaged copy.

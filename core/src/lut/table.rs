@@ -12,6 +12,7 @@
 //! square over 14 runs; grouped 0.76–0.87 and 0.84–0.89 over 10 (one more at 1.16).
 
 use super::key::KeyDesign;
+use super::paths::Paths;
 use crate::DVec2;
 use crate::sampling::{
     CentroidOffsets, OffsetTable, ParentKey, Transition, between_columns, complex_mul, lerp,
@@ -63,18 +64,22 @@ pub struct LutMeta {
 }
 
 impl LutMeta {
-    /// The sampler's transition the table was baked for: `params` names it as
-    /// `transition=per-parent` or `transition=upper` ([`crate::lut::BakeParams::describe`]
-    /// writes it only when not the default), otherwise [`Transition::Blend`] (tables baked before the flag existed).
+    /// The sampler's transition the table was baked for: the last `transition=per-parent`,
+    /// `transition=upper` or `transition=paths` in `params` ([`crate::lut::BakeParams::describe`]
+    /// writes it only when not the default; a bake over a table appends its own), otherwise
+    /// [`Transition::Blend`] (tables baked before the flag existed).
     pub fn transition(&self) -> Transition {
-        let words = || self.params.split_whitespace();
-        if words().any(|word| word == "transition=per-parent") {
-            Transition::PerParent
-        } else if words().any(|word| word == "transition=upper") {
-            Transition::Upper
-        } else {
-            Transition::Blend
-        }
+        // The last one recorded: a bake over a table appends its own.
+        self.params
+            .split_whitespace()
+            .filter_map(|word| match word {
+                "transition=per-parent" => Some(Transition::PerParent),
+                "transition=upper" => Some(Transition::Upper),
+                "transition=paths" => Some(Transition::Paths),
+                _ => None,
+            })
+            .next_back()
+            .unwrap_or(Transition::Blend)
     }
 }
 
@@ -122,6 +127,8 @@ pub struct OffsetLut {
     /// rows × λ: column λ, child-level lattice units.
     last: Vec<DVec2>,
     max_offset: f64,
+    /// The before/after path sets ([`super::paths`]), if baked.
+    paths: Option<Paths>,
     meta: LutMeta,
     name: String,
 }
@@ -152,6 +159,7 @@ impl OffsetLut {
             anchor,
             last: Vec::new(),
             max_offset: 0.0,
+            paths: None,
             name: if meta.target.is_empty() { design.name().to_string() } else { meta.target.clone() },
             meta,
         };
@@ -207,6 +215,72 @@ impl OffsetLut {
             }
         }
         OffsetLut::from_fixed(library, design, data, meta)
+    }
+
+    /// The table with path sets `paths` for [`Transition::Paths`] (replacing any it had), its
+    /// largest offset widened to theirs. Errors: `paths` has another row count.
+    pub fn with_paths(mut self, paths: Paths) -> Result<OffsetLut, TableError> {
+        let rows = self.rows();
+        if paths.fixed().len() != rows * paths.per_row() {
+            return Err(TableError::Length {
+                got: paths.fixed().len() / paths.per_row().max(1),
+                expected: rows,
+            });
+        }
+        self.paths = Some(paths);
+        let mut max: f64 = 0.0;
+        for row in 0..rows {
+            self.each_path_entry(row, |o| max = max.max(o.length_squared()));
+        }
+        self.max_offset = self.max_offset.max(max.sqrt());
+        Ok(self)
+    }
+
+    /// Every entry of `row`'s path sets, child-level lattice units (as the lookups read them).
+    pub fn each_path_entry(&self, row: usize, mut f: impl FnMut(DVec2)) {
+        let Some(paths) = &self.paths else { return };
+        for c in 2..=paths.after_to() {
+            if paths.has_before(c) {
+                (0..c - 1).for_each(|rank| f(self.before_at(paths, row, c, rank)));
+            }
+            (0..c).for_each(|rank| f(from_fixed(paths.after(row, c, rank), self.quantum[c])));
+        }
+    }
+
+    /// The path sets, if the table has them.
+    pub fn paths(&self) -> Option<&Paths> {
+        self.paths.as_ref()
+    }
+
+    /// Rank `rank` of the before set B_c of `row`, child-level lattice units.
+    #[inline(always)]
+    fn before_at(&self, paths: &Paths, row: usize, c: usize, rank: usize) -> DVec2 {
+        let b = from_fixed(paths.before(row, c, rank), self.quantum[c - 1]);
+        if c == 2 { b + self.anchor[row] } else { b }
+    }
+
+    /// The offset of `rank` of `row` at rank range `rho` for a parent of dither `u` under
+    /// [`Transition::Paths`] ([`super::paths`]): on the parent's path through its before or
+    /// after set where the table has one, else at [`Transition::column`]'s column.
+    #[inline]
+    fn path_offset(&self, row: usize, rho: f64, u: f64, rank: usize) -> DVec2 {
+        let lo = self.lower_column(rho);
+        let t = rho - lo as f64;
+        let c = lo + 1;
+        if let Some(paths) = &self.paths
+            && t > 0.0
+        {
+            if t < u {
+                if rank < lo && paths.has_before(c) {
+                    return lerp(self.row_offset(row, lo, rank), self.before_at(paths, row, c, rank), t / u);
+                }
+            } else if rank < c && paths.has_after(c) {
+                let a = from_fixed(paths.after(row, c, rank), self.quantum[c]);
+                return lerp(a, self.row_offset(row, c, rank), (t - u) / (1.0 - u));
+            }
+        }
+        let column = Transition::Paths.column(rho, u);
+        between_columns(column, rank as u32, |k| self.row_offset(row, k as usize, rank))
     }
 
     /// The key design.
@@ -430,6 +504,59 @@ impl OffsetTable for OffsetLut {
                 _ => pair.insert(self.column_pair(row, lo)),
             };
             *o = self.between(row, runs, column, rank as usize);
+        }
+    }
+
+    /// [`OffsetLut::path_offset`] of every rank in `out` (the same operations, so the same
+    /// bits), the parent's row, its set and its column found once: while a parent is on its
+    /// path the two runs it reads, otherwise [`OffsetTable::offsets_at`]'s whole column.
+    #[inline]
+    fn path_offsets_at(&self, parent: ParentKey, rho: f64, dither: f64, out: &mut [DVec2]) {
+        let row = self.design.row(parent, self.lambda);
+        let lo = self.lower_column(rho);
+        let t = rho - lo as f64;
+        let c = lo + 1;
+        if let Some(paths) = &self.paths
+            && t > 0.0
+        {
+            let done = if t < dither {
+                if paths.has_before(c) {
+                    let (run, set, w) = (self.run(row, lo), paths.before_run(row, c), t / dither);
+                    let (q, anchor) = (self.quantum[lo], (c == 2).then(|| self.anchor[row]));
+                    let done = out.len().min(lo);
+                    for (rank, o) in out[..done].iter_mut().enumerate() {
+                        let b = from_fixed(set[rank], q);
+                        *o = lerp(run.offset(rank), if let Some(a) = anchor { b + a } else { b }, w);
+                    }
+                    done
+                } else {
+                    0
+                }
+            } else if paths.has_after(c) {
+                let (run, set, q) = (self.run(row, c), paths.after_run(row, c), self.quantum[c]);
+                let w = (t - dither) / (1.0 - dither);
+                let done = out.len().min(c);
+                for (rank, o) in out[..done].iter_mut().enumerate() {
+                    *o = lerp(from_fixed(set[rank], q), run.offset(rank), w);
+                }
+                done
+            } else {
+                0
+            };
+            if done > 0 {
+                for (rank, o) in out.iter_mut().enumerate().skip(done) {
+                    *o = self.path_offset(row, rho, dither, rank);
+                }
+                return;
+            }
+        }
+        self.offsets_at(parent, Transition::Paths.column(rho, dither), out);
+    }
+
+    fn path_offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], dither: f64, out: &mut [DVec2]) {
+        let row = self.design.row(parent, self.lambda);
+        for (&(rank, rho), o) in children.iter().zip(out) {
+            *o = self.path_offset(row, rho, dither, rank as usize);
         }
     }
 

@@ -616,7 +616,7 @@ fn siblings_read_adjacent_runs_of_a_column_with_the_position_key() {
 }
 
 /// `max_offset` (the sampler's culling margin) is the largest length of any offset the table
-/// gives, column λ included, bit for bit as reading every entry finds it; control: the shipped
+/// gives, column λ and the path sets included, bit for bit as reading every entry finds it; control: the shipped
 /// table's is not the tiny bake's (the check sees the values).
 #[test]
 fn the_largest_offset_is_the_largest_entry() {
@@ -630,6 +630,8 @@ fn the_largest_offset_is_the_largest_entry() {
                     max = max.max(lut.row_offset(row, column, rank).length());
                 }
             }
+            // The path sets' entries too (the paths between them and the columns stay within).
+            lut.each_path_entry(row, |o| max = max.max(o.length()));
         }
         assert_eq!(lut.max_offset(), max, "{}", lut.name());
     }

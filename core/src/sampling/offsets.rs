@@ -69,6 +69,25 @@ pub trait OffsetTable: Send + Sync {
             *o = interpolated_offset(self, parent, column, rank);
         }
     }
+
+    /// The offsets of one parent's first `out.len()` children at rank range `rho` ∈ [1, λ]
+    /// under [`Transition::Paths`], for the parent's dither `dither`. The default (a table
+    /// without path sets) reads [`OffsetTable::offsets_at`] at
+    /// [`Transition::column`]: column ⌊ρ⌋ before the parent's dither, ⌈ρ⌉ after.
+    #[inline]
+    fn path_offsets_at(&self, parent: ParentKey, rho: f64, dither: f64, out: &mut [DVec2]) {
+        self.offsets_at(parent, Transition::Paths.column(rho, dither), out);
+    }
+
+    /// [`OffsetTable::path_offsets_at`] for some of one parent's children, `children[i]` =
+    /// (rank, ρ) each at its own rank range. Same values as the one-rank-range call, bit for
+    /// bit.
+    #[inline]
+    fn path_offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], dither: f64, out: &mut [DVec2]) {
+        for (&(rank, rho), o) in children.iter().zip(out) {
+            *o = interpolated_offset(self, parent, Transition::Paths.column(rho, dither), rank);
+        }
+    }
 }
 
 /// Offset of child `rank` of `parent` at the fractional rank-range column `column` ∈ [1, λ]:
@@ -157,6 +176,16 @@ impl<T: OffsetTable + ?Sized> OffsetTable for &T {
     #[inline]
     fn offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], out: &mut [DVec2]) {
         (**self).offsets_each(parent, children, out)
+    }
+
+    #[inline]
+    fn path_offsets_at(&self, parent: ParentKey, rho: f64, dither: f64, out: &mut [DVec2]) {
+        (**self).path_offsets_at(parent, rho, dither, out)
+    }
+
+    #[inline]
+    fn path_offsets_each(&self, parent: ParentKey, children: &[(u32, f64)], dither: f64, out: &mut [DVec2]) {
+        (**self).path_offsets_each(parent, children, dither, out)
     }
 }
 

@@ -864,10 +864,16 @@ impl<'a> Sampler<'a> {
         };
         // The offsets of the children of a tile whose rank range is ρ: the first ⌈ρ⌉ (those
         // the threshold emits unless lower ranks have zero density) in one table call.
+        let paths = ctx.transition == Transition::Paths;
         let batch = |rho: f64, offsets: &mut [DVec2]| {
-            let column = ctx.transition.column(rho.clamp(1.0, lambda), u);
+            let rho = rho.clamp(1.0, lambda);
+            let column = ctx.transition.column(rho, u);
             let n = (column.ceil() as usize).min(self.lambda);
-            ctx.offsets.offsets_at(key, column, &mut offsets[..n]);
+            if paths {
+                ctx.offsets.path_offsets_at(key, rho, u, &mut offsets[..n]);
+            } else {
+                ctx.offsets.offsets_at(key, column, &mut offsets[..n]);
+            }
             (column, n)
         };
         let offset = |offsets: &[DVec2], (column, n): (f64, usize), j: usize| {
@@ -933,7 +939,11 @@ impl<'a> Sampler<'a> {
                         values[n] = f;
                         n += 1;
                     }
-                    ctx.offsets.offsets_at(key, column, &mut offsets[..n]);
+                    if paths {
+                        ctx.offsets.path_offsets_at(key, rho.clamp(1.0, lambda), u, &mut offsets[..n]);
+                    } else {
+                        ctx.offsets.offsets_at(key, column, &mut offsets[..n]);
+                    }
                 } else {
                     for j in 0..self.lambda {
                         if j as f64 + u >= reach {
@@ -942,12 +952,19 @@ impl<'a> Sampler<'a> {
                         let f = child_f(j);
                         let rho = f * per_unit;
                         if (j as f64) + u < rho {
-                            picks[n] = (j as u32, ctx.transition.column(rho.clamp(1.0, lambda), u));
+                            // Paths read each child at its own rank range, the others at
+                            // their transition's column.
+                            let rho = rho.clamp(1.0, lambda);
+                            picks[n] = (j as u32, if paths { rho } else { ctx.transition.column(rho, u) });
                             values[n] = f;
                             n += 1;
                         }
                     }
-                    ctx.offsets.offsets_each(key, &picks[..n], &mut offsets[..n]);
+                    if paths {
+                        ctx.offsets.path_offsets_each(key, &picks[..n], u, &mut offsets[..n]);
+                    } else {
+                        ctx.offsets.offsets_each(key, &picks[..n], &mut offsets[..n]);
+                    }
                 }
                 for ((&(j, _), &offset), &f) in picks[..n].iter().zip(&offsets[..n]).zip(&values[..n]) {
                     emit_one(j as usize, offset, f);

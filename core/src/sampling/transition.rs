@@ -28,6 +28,16 @@
 //!   mind leaves holes (P_low 0.21 just above ρ = 1): a table for it is baked with `bake
 //!   --between K --transition upper` (docs/quality-sweep.md).
 //!
+//! - [`Transition::Paths`]: each parent on a path of its own, through sets baked for the
+//!   mixtures of parents before and after their passage ([`crate::lut::paths`]): for t < u
+//!   its c points from column c to a *before* set B (at t = u), for t > u its c + 1 points
+//!   from an *after* set A (at t = u) to column c + 1. Sampled here (this function) as
+//!   PerParent of width 0 (column c for t < u, c + 1 after), which is what a table without
+//!   those sets gives; a table with them answers [`crate::sampling::OffsetTable::path_offsets_at`].
+//!   Shipped `blue`, ρ = 1 + k/8 at level 3 (one seed, docs/quality-sweep.md): P_low
+//!   0.034–0.040 against 0.06–0.17 per-parent, nearest-neighbour p1 0.54–0.66 against
+//!   0.18–0.33.
+//!
 //! Blend and PerParent are continuous in ρ (s is continuous in t, 0 at t = 0 and 1 at t = 1 for
 //! every dither), so positions move continuously with density; Upper jumps at whole ρ from
 //! column c to column c + 1 without its last rank. All three give every parent wholly column
@@ -52,6 +62,9 @@ pub enum Transition {
     /// Every parent reads the upper column ⌈ρ⌉ alone: ranks below ⌈ρ⌉ − 1 at that column's
     /// offsets, rank ⌈ρ⌉ − 1 there too in the parents whose dither is below the fraction.
     Upper,
+    /// Each parent on its own path through baked before/after sets (see the [module
+    /// docs](self)); without those sets, PerParent of width 0.
+    Paths,
 }
 
 impl Transition {
@@ -68,6 +81,10 @@ impl Transition {
                 lo + ((t - dither * (1.0 - PER_PARENT_WIDTH)) / PER_PARENT_WIDTH).clamp(0.0, 1.0)
             }
             Transition::Upper => column.ceil(),
+            Transition::Paths => {
+                let lo = column.floor();
+                if column == lo || column - lo < dither { lo } else { lo + 1.0 }
+            }
         }
     }
 }
@@ -112,6 +129,11 @@ mod tests {
             assert_eq!(Transition::Upper.column(c, u), c.ceil());
         }
         assert_eq!(Transition::Upper.column(16.0, 0.3), 16.0);
+        // Paths: the lower column until the parent's own dither, then the upper one.
+        assert_eq!(Transition::Paths.column(3.0, 0.5), 3.0);
+        assert_eq!(Transition::Paths.column(3.49, 0.5), 3.0);
+        assert_eq!(Transition::Paths.column(3.5, 0.5), 4.0);
+        assert_eq!(Transition::Paths.column(3.999, 0.5), 4.0);
         let steep = Transition::PerParent.column(15.5005, 0.5) - Transition::PerParent.column(15.4995, 0.5);
         assert!(steep > 0.01, "control: the passage is steep ({steep})");
         assert!(

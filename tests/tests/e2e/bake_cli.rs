@@ -337,3 +337,67 @@ fn an_interrupted_bake_writes_nothing() {
     assert!(stderr(&o).contains("cancelled"), "{}", stderr(&o));
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "an interrupted bake left a file");
 }
+
+/// `--from T --paths B:A` bakes before/after path sets over T's columns: the columns are
+/// kept, the file is format version 4 and records `transition=paths`, `sample` reads it (its
+/// default transition then differs from `--transition per-parent` at a fractional density),
+/// the same bake twice gives the same bytes, and bad bounds are refused before baking.
+#[test]
+fn path_sets_are_baked_over_a_tables_columns_and_sampled() {
+    use trihex::lut::read_lut;
+    use trihex::sampling::Transition;
+    let lib = trihex::tiling::library(trihex::tiling::LibraryKey::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name);
+    ok(&bake("gbn", &path("base.thl"), &[]), "base bake");
+    let base = path("base.thl");
+    let base = base.to_str().unwrap();
+    let paths = ["--from", base, "--paths", "3:5", "--path-fractions", "3"];
+    let summary = ok(&bake("gbn", &path("p.thl"), &[&paths[..], &["--json"]].concat()), "paths bake");
+    assert!(summary.contains("\"bytes\""), "{summary}");
+    ok(&bake("gbn", &path("q.thl"), &paths), "the same paths bake again");
+    let bytes = std::fs::read(path("p.thl")).unwrap();
+    assert_eq!(bytes[8..12], 4u32.to_le_bytes(), "format version 4");
+    assert_eq!(bytes, std::fs::read(path("q.thl")).unwrap(), "reproducible");
+    let (b, p) = (read_lut(&path("base.thl"), lib).unwrap(), read_lut(&path("p.thl"), lib).unwrap());
+    assert_eq!(b.offsets(), p.offsets(), "the columns are kept");
+    assert_eq!(p.meta().transition(), Transition::Paths);
+    assert!(p.meta().params.contains("paths=3:5 path_fractions=3"), "{}", p.meta().params);
+    let bounds = p.paths().map(|s| (s.before_to(), s.after_to()));
+    assert_eq!(bounds, Some((3, 5)));
+    // Sampled at ρ ≈ 2.5 per parent somewhere on the ramp: the table's own transition moves
+    // points that per-parent passages leave at the columns.
+    let table = path("p.thl");
+    let run = |extra: &[&str], out: &str| {
+        let out = path(out);
+        let mut args = vec!["sample", "--lut", table.to_str().unwrap(), "-n", "6000", "--density-fn", "ramp"];
+        args.extend_from_slice(&["-o", out.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        ok(&trihex(&args), "sample");
+        read_xy(&out)
+    };
+    let (own, per_parent) = (run(&[], "own.csv"), run(&["--transition", "per-parent"], "pp.csv"));
+    // The same children are emitted; a moved one may leave the square at its edge.
+    assert!(own.len().abs_diff(per_parent.len()) < 30, "{} against {}", own.len(), per_parent.len());
+    assert_ne!(own, per_parent, "the path sets move them");
+    for (flags, what, needle) in [
+        (vec!["--from", base, "--paths", "5:3"], "before past after", "--paths 5:3"),
+        (vec!["--from", base, "--paths", "2:37"], "past column λ − 1", "--paths 2:37"),
+        (vec!["--from", base, "--paths", "x"], "not B:A", "expected B:A"),
+        (vec!["--from", base, "--paths", "0:0"], "no interval", "no interval"),
+        (
+            vec!["--from", base, "--paths", "2:4", "--path-fractions", "0"],
+            "no fraction",
+            "--path-fractions 0",
+        ),
+        (vec!["--paths", "2:4"], "--paths without --from", "--from"),
+        (vec!["--from", base], "--from alone", "--columns"),
+        (vec!["--from", base, "--paths", "2:4", "--columns", "3"], "--paths with --columns", "--columns"),
+    ] {
+        let out = path("refused.thl");
+        let o = bake("gbn", &out, &flags);
+        assert_refused(&o, what);
+        assert!(stderr(&o).contains(needle), "{what}: {}", stderr(&o));
+        assert!(!out.exists(), "{what}: an output file was created");
+    }
+}

@@ -3,8 +3,12 @@
 //! [`trihex::lut::sweep`], as `trihex quality` measures it.
 //!
 //! - [`shipped_blue_meets_the_blue_noise_targets_over_a_reduced_sweep`]: every target at every
-//!   count. Open (`#[ignore]`) until `blue` is re-baked for the ranges between its columns: the
-//!   shipped table misses them at every fractional ρ (README, "Quality between columns").
+//!   count. Open (`#[ignore]`): since its path sets `blue` meets P_low and the nearest-neighbour
+//!   p1 between its low columns at level 4 and above ρ ≈ 2, but not P_low in (1, 2), the NN
+//!   minimum, the 2D peak and the anisotropy (the tiling's lattice), nor anything above ρ = 21,
+//!   where it has no sets (docs/quality-sweep.md).
+//! - [`scrambled_path_sets_are_caught_by_the_reduced_sweep`] (CI, the second control): hashed
+//!   path sets are caught between two columns, where `blue`'s own hold.
 //! - [`a_scrambled_column_is_caught_by_the_reduced_sweep`] (CI, the control): the same check on
 //!   `blue` with one column replaced by hashed offsets reports misses at that column's whole
 //!   ρ, where `blue` itself meets every target, so the check can fail a bad table.
@@ -12,6 +16,7 @@
 //!   counts from 10³ to 10⁶, `blue` and `step` through `trihex quality --check`, written as PNG
 //!   and CSV when `TRIHEX_SWEEP_DIR` is set (the figures of `docs/`). Open as the first.
 
+use trihex::lut::paths::Paths;
 use trihex::lut::sweep::{BlueTargets, GbnReference, SweepRow, SweepSource, measure, realization_seed};
 use trihex::lut::table::entry;
 use trihex::lut::{OffsetLut, shipped};
@@ -79,7 +84,7 @@ fn blue() -> &'static OffsetLut {
 }
 
 #[test]
-#[ignore = "open (issue 35): the shipped blue misses the targets between its columns"]
+#[ignore = "open (issue 35): the shipped blue misses the targets below ρ = 2, above ρ = 21 and on its lattice"]
 fn shipped_blue_meets_the_blue_noise_targets_over_a_reduced_sweep() {
     let reference = reference();
     let rows = sweep(blue(), &REDUCED, &reference);
@@ -128,6 +133,44 @@ fn a_scrambled_column_is_caught_by_the_reduced_sweep() {
             worse.n_requested
         );
         assert!(worse.p_low > 5.0 * good.p_low, "{} against {}", worse.p_low, good.p_low);
+    }
+}
+
+/// `table` with its path sets replaced by hashed steps within their stored range.
+fn scrambled_paths(table: &OffsetLut) -> OffsetLut {
+    let paths = table.paths().expect("blue has path sets");
+    let data = (0..paths.fixed().len())
+        .map(|i| {
+            let h = splitmix64(i as u64 ^ 0x9a75_0f5e);
+            [(h as u8 as i8).clamp(-127, 127), ((h >> 8) as u8 as i8).clamp(-127, 127)]
+        })
+        .collect();
+    let scrambled =
+        Paths::from_fixed(paths.before_to(), paths.after_to(), table.lambda(), table.rows(), data)
+            .expect("same bounds");
+    table.clone().with_paths(scrambled).expect("same rows")
+}
+
+/// The second control: between two columns the path sets decide where the dots go, and
+/// hashed sets are caught there (P_low and the nearest neighbours) where `blue`'s own meet
+/// both.
+#[test]
+fn scrambled_path_sets_are_caught_by_the_reduced_sweep() {
+    let reference = reference();
+    let at = [(4, 1.5), (3, 2.5)];
+    let own = sweep(blue(), &at, &reference);
+    let bad = sweep(&scrambled_paths(blue()), &at, &reference);
+    let low = |m: &[String]| m.iter().any(|m| m.starts_with("P_low"));
+    let near = |m: &[String]| m.iter().any(|m| m.starts_with("NN"));
+    for ((good, m_good), (worse, m_bad)) in own.iter().zip(&bad) {
+        assert!(good.nn_p1 >= 0.5, "blue's path sets at N = {}: NN p1 {}", good.n_requested, good.nn_p1);
+        assert!(
+            low(m_bad) && near(m_bad),
+            "scrambled path sets passed at N = {}: {m_bad:?}",
+            worse.n_requested
+        );
+        assert!(worse.p_low > 3.0 * good.p_low, "{} against {}", worse.p_low, good.p_low);
+        let _ = m_good;
     }
 }
 

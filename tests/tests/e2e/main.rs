@@ -8,6 +8,7 @@ mod lut_sweep;
 mod lut_targets;
 mod optimize_cli;
 mod quality_cli;
+mod resources;
 mod sample_cli;
 mod spectrum_cli;
 mod stats_cli;

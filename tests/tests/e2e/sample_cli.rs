@@ -236,8 +236,8 @@ fn a_level_limit_caps_the_level_column() {
 /// `--transition per-parent` reaches the sampler: with the shipped table, uniform samples at a
 /// fractional rank range (10⁴ points land at about 5.7) differ from `blend`'s, with the same
 /// count (the transition moves samples, it does not emit them); without the flag a run takes
-/// the table's own: `per-parent` for `blue`, whose metadata names it, `blend` for `step`,
-/// baked without it (each the control of the other). A bad value is refused. (That the two
+/// the table's own: `paths` for `blue`, whose metadata names it, `blend` for `step`, baked
+/// without it (each the control of the other). A bad value is refused. (That the two
 /// agree at whole rank ranges is `sampler::tests::transitions_agree_at_whole_rank_ranges_only`.)
 #[test]
 fn the_transition_flag_moves_samples_between_columns() {
@@ -253,7 +253,9 @@ fn the_transition_flag_moves_samples_between_columns() {
     let blend = run("b.csv", &["--transition", "blend"]);
     let per_parent = run("p.csv", &["--transition", "per-parent"]);
     assert_ne!(blend, per_parent, "between columns the transitions differ");
-    assert_eq!(per_parent, run("d.csv", &[]), "blue is baked for per-parent passages");
+    let paths = run("t.csv", &["--transition", "paths"]);
+    assert_ne!(paths, per_parent, "blue's path sets move the samples");
+    assert_eq!(paths, run("d.csv", &[]), "blue is baked for its path sets");
     // Of the two, step's default is not per-parent: blend.
     let step = run("s.csv", &["--lut", "step"]);
     assert_ne!(step, run("sp.csv", &["--lut", "step", "--transition", "per-parent"]), "step is blended");

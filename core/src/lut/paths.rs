@@ -1,0 +1,224 @@
+//! Before/after path sets: where a parent's children sit while its rank range passes between
+//! two whole columns ([`crate::sampling::Transition::Paths`]).
+//!
+//! A parent with dither u (its rank in its own parent, [`crate::sampling::dither`]) at the
+//! rank range ρ = c + t (0 < t < 1) emits its rank-c child only for t > u. Each parent's
+//! children move on a path of their own:
+//!
+//! - t < u, before its rank-c child: its c children from column c (t = 0) to its *before* set
+//!   B_{c+1} (t = u), linearly in t/u;
+//! - t > u: its c + 1 children from its *after* set A_{c+1} (t = u) to column c + 1 (t = 1),
+//!   linearly in (t − u)/(1 − u).
+//!
+//! At any t the parents are at different points of their paths, and the bake
+//! ([`super::path_bake`]) optimizes B and A for the mixtures of parents before and after their
+//! own passage that this produces, which two whole columns alone cannot serve: the shipped
+//! `blue` at ρ = 1.5 has P_low 0.156 between its columns and 0.006 at them
+//! (docs/quality-sweep.md). Whole rank ranges read the columns, untouched.
+//!
+//! Invariants: intervals (c, c + 1) for c + 1 = 2 … `after_to` have A (c + 1 entries), those
+//! with c + 1 ≤ `before_to` ≤ `after_to` also B (c entries); the interval (λ − 1, λ), whose
+//! upper column is derived, has none (`after_to` ≤ λ − 1). Intervals without a set read the
+//! column instead (B = column c, A = column c + 1: per-parent passages of width 0). Entries
+//! are fixed point as the columns' ([`super::table`]): B_{c+1} in q_c from column c's start
+//! (the parent's centroid for c = 1), A_{c+1} in q_{c+1} from the child's centroid.
+
+use super::table::{MAX_STEPS, quantum};
+use crate::DVec2;
+use crate::tiling::RuleLibrary;
+
+/// The path sets of every row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Paths {
+    before_to: usize,
+    after_to: usize,
+    /// Entries per row.
+    per_row: usize,
+    /// Per upper column c + 1 (index c + 1, 0 … `after_to`): where B_{c+1} starts in a row
+    /// (A_{c+1} follows it, or starts there without B).
+    starts: Vec<usize>,
+    /// rows × `per_row` fixed-point entries, row-major.
+    data: Vec<[i8; 2]>,
+}
+
+/// Why path sets cannot be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PathsError {
+    /// The interval bounds are out of order or range.
+    #[error(
+        "path sets up to columns {before_to} (before) and {after_to} (after): expected 0 ≤ before ≤ after ≤ {max}, and both 0 or after ≥ 2"
+    )]
+    Bounds {
+        /// Last upper column with B.
+        before_to: usize,
+        /// Last upper column with A.
+        after_to: usize,
+        /// λ − 1.
+        max: usize,
+    },
+    /// The entry array has the wrong length.
+    #[error("path sets have {got} entries, expected {expected}")]
+    Length {
+        /// Given.
+        got: usize,
+        /// Rows × entries per row.
+        expected: usize,
+    },
+    /// An offset does not fit the fixed-point range.
+    #[error("path set entry {index} = ({x}, {y}) is out of the stored range")]
+    OutOfRange {
+        /// Row-major index.
+        index: usize,
+        /// x, child-level lattice units.
+        x: f64,
+        /// y.
+        y: f64,
+    },
+}
+
+impl Paths {
+    /// Entries per row for B up to upper column `before_to` and A up to `after_to`.
+    pub fn entries_per_row(before_to: usize, after_to: usize) -> usize {
+        (2..=after_to).map(|c| c + if c <= before_to { c - 1 } else { 0 }).sum()
+    }
+
+    /// Checks the bounds for λ = `lambda`.
+    pub fn check_bounds(before_to: usize, after_to: usize, lambda: usize) -> Result<(), PathsError> {
+        let max = lambda - 1;
+        if before_to > after_to || after_to > max || (after_to == 1) || (before_to == 1) {
+            return Err(PathsError::Bounds { before_to, after_to, max });
+        }
+        Ok(())
+    }
+
+    /// The sets from fixed-point entries (rows × [`Paths::entries_per_row`], row-major).
+    pub fn from_fixed(
+        before_to: usize,
+        after_to: usize,
+        lambda: usize,
+        rows: usize,
+        data: Vec<[i8; 2]>,
+    ) -> Result<Paths, PathsError> {
+        Paths::check_bounds(before_to, after_to, lambda)?;
+        let per_row = Paths::entries_per_row(before_to, after_to);
+        if data.len() != rows * per_row {
+            return Err(PathsError::Length { got: data.len(), expected: rows * per_row });
+        }
+        let mut starts = vec![0; after_to + 1];
+        let mut at = 0;
+        for (c, start) in starts.iter_mut().enumerate().skip(2) {
+            *start = at;
+            at += c + if c <= before_to { c - 1 } else { 0 };
+        }
+        Ok(Paths { before_to, after_to, per_row, starts, data })
+    }
+
+    /// The sets from offsets in child-level lattice units: `before[c]` (rows × (c − 1), for
+    /// upper columns c = 2 … `before_to`) and `after[c]` (rows × c, c = 2 … `after_to`), other
+    /// indices empty. `anchors`: per row, column 1's start ([`super::table::column1_starts`]).
+    pub fn from_offsets(
+        library: &RuleLibrary,
+        (before_to, after_to): (usize, usize),
+        anchors: &[DVec2],
+        before: &[Vec<DVec2>],
+        after: &[Vec<DVec2>],
+    ) -> Result<Paths, PathsError> {
+        let lambda = library.subdivision().lambda() as usize;
+        Paths::check_bounds(before_to, after_to, lambda)?;
+        let rows = anchors.len();
+        let mut data = Vec::with_capacity(rows * Paths::entries_per_row(before_to, after_to));
+        for (row, &anchor) in anchors.iter().enumerate() {
+            for c in 2..=after_to {
+                if c <= before_to {
+                    let q = quantum(library, c - 1);
+                    let start = if c == 2 { anchor } else { DVec2::ZERO };
+                    for &v in &before[c][row * (c - 1)..(row + 1) * (c - 1)] {
+                        data.push(to_fixed(v, start, q).ok_or(PathsError::OutOfRange {
+                            index: data.len(),
+                            x: v.x,
+                            y: v.y,
+                        })?);
+                    }
+                }
+                let q = quantum(library, c);
+                for &v in &after[c][row * c..(row + 1) * c] {
+                    data.push(to_fixed(v, DVec2::ZERO, q).ok_or(PathsError::OutOfRange {
+                        index: data.len(),
+                        x: v.x,
+                        y: v.y,
+                    })?);
+                }
+            }
+        }
+        Paths::from_fixed(before_to, after_to, lambda, rows, data)
+    }
+
+    /// The last upper column with a before set (0: none).
+    pub fn before_to(&self) -> usize {
+        self.before_to
+    }
+
+    /// The last upper column with an after set (0: none).
+    pub fn after_to(&self) -> usize {
+        self.after_to
+    }
+
+    /// Entries per row.
+    pub fn per_row(&self) -> usize {
+        self.per_row
+    }
+
+    /// The fixed-point entries, row-major.
+    pub fn fixed(&self) -> &[[i8; 2]] {
+        &self.data
+    }
+
+    /// Whether upper column `c` has a before set.
+    #[inline(always)]
+    pub fn has_before(&self, c: usize) -> bool {
+        c >= 2 && c <= self.before_to
+    }
+
+    /// Whether upper column `c` has an after set.
+    #[inline(always)]
+    pub fn has_after(&self, c: usize) -> bool {
+        c >= 2 && c <= self.after_to
+    }
+
+    /// B_c of `row` (c − 1 entries, q_{c−1} steps from column c − 1's start).
+    #[inline(always)]
+    pub(super) fn before_run(&self, row: usize, c: usize) -> &[[i8; 2]] {
+        let at = row * self.per_row + self.starts[c];
+        &self.data[at..at + c - 1]
+    }
+
+    /// A_c of `row` (c entries, q_c steps from the child's centroid).
+    #[inline(always)]
+    pub(super) fn after_run(&self, row: usize, c: usize) -> &[[i8; 2]] {
+        let at = row * self.per_row + self.starts[c] + if c <= self.before_to { c - 1 } else { 0 };
+        &self.data[at..at + c]
+    }
+
+    /// Rank `rank` (< c − 1) of B_c of `row` in `quantum` (q_{c−1}) steps, before the start.
+    #[inline(always)]
+    pub(super) fn before(&self, row: usize, c: usize, rank: usize) -> [i8; 2] {
+        self.data[row * self.per_row + self.starts[c] + rank]
+    }
+
+    /// Rank `rank` (< c) of A_c of `row`, q_c steps from the child's centroid.
+    #[inline(always)]
+    pub(super) fn after(&self, row: usize, c: usize, rank: usize) -> [i8; 2] {
+        let b = if c <= self.before_to { c - 1 } else { 0 };
+        self.data[row * self.per_row + self.starts[c] + b + rank]
+    }
+}
+
+/// `v` as fixed point in `q` steps from `start`, or None beyond ±[`MAX_STEPS`].
+fn to_fixed(v: DVec2, start: DVec2, q: f64) -> Option<[i8; 2]> {
+    let steps = (v - start) / q;
+    let f = |t: f64| {
+        let s = t.round();
+        (s.is_finite() && s.abs() <= MAX_STEPS).then_some(s as i8)
+    };
+    Some([f(steps.x)?, f(steps.y)?])
+}
