@@ -260,6 +260,31 @@ pub fn run(args: &Args) -> Result<()> {
     }
 
     // 2. The bake, cancellable with Ctrl-C.
+    let start = Instant::now();
+    let baked = with_progress("column", |show| match &base {
+        None => bake(lib, design, &objective, &params, meta, &CANCEL, show),
+        Some(b) => rebake(lib, &b.table, &b.columns, &objective, &params, meta, &CANCEL, show),
+    })?;
+    let lut = finished(baked, args, || format!("baking --target {}", target.to_text()))?;
+
+    // 3. The file, only now.
+    write_and_report(args, &mut outputs, lib, &lut, (&target, start), |bytes, seconds| {
+        format!(
+            "baked {} ({bytes} bytes, {} rows, key {}, target {}) in {seconds:.1} s",
+            args.output.display(),
+            lut.rows(),
+            design.name(),
+            target.to_text()
+        )
+    })
+}
+
+/// Runs `bake` (given the progress callback) with Ctrl-C armed to cancel it and a progress bar
+/// (plain lines when stderr is not a terminal), `what` naming the unit of `Progress::column`.
+fn with_progress<T>(
+    what: &str,
+    bake: impl FnOnce(&mut dyn FnMut(&Progress)) -> Result<T, BakeError>,
+) -> Result<Result<T, BakeError>> {
     CANCEL.store(false, Ordering::SeqCst);
     ctrlc::set_handler(|| {
         if CANCEL.swap(true, Ordering::SeqCst) {
@@ -270,54 +295,60 @@ pub fn run(args: &Args) -> Result<()> {
     })
     .context("installing the Ctrl-C handler")?;
     let bar = progress_bar();
-    let start = Instant::now();
-    let mut log = ProgressLog::new(!std::io::stderr().is_terminal(), start);
-    let show = |p: &Progress| {
+    let mut log = ProgressLog::new(!std::io::stderr().is_terminal(), Instant::now());
+    let mut show = |p: &Progress| {
         if bar.length() != Some(p.total.max(1)) {
             bar.set_length(p.total.max(1));
         }
         bar.set_position(p.done.min(p.total));
-        bar.set_message(format!("column {}", p.column));
+        bar.set_message(format!("{what} {}", p.column));
         log.report(p);
     };
-    let baked = match &base {
-        None => bake(lib, design, &objective, &params, meta, &CANCEL, show),
-        Some(b) => rebake(lib, &b.table, &b.columns, &objective, &params, meta, &CANCEL, show),
-    };
+    let baked = bake(&mut show);
     bar.finish_and_clear();
-    let lut = match baked {
-        Ok(lut) => lut,
+    Ok(baked)
+}
+
+/// The baked value, or the error: a cancelled bake names the file it did not write, any other
+/// error is given `context`.
+fn finished<T>(baked: Result<T, BakeError>, args: &Args, context: impl FnOnce() -> String) -> Result<T> {
+    match baked {
+        Ok(value) => Ok(value),
         Err(BakeError::Cancelled) => {
             bail!("bake cancelled (Ctrl-C); no table written to {}", args.output.display())
         }
-        Err(e) => return Err(e).with_context(|| format!("baking --target {}", target.to_text())),
-    };
-    let seconds = start.elapsed().as_secs_f64();
+        Err(e) => Err(e).with_context(context),
+    }
+}
 
-    // 3. The file, only now.
-    outputs.write("-o", |p| Ok(write_lut(p, lib, &lut)?))?;
+/// Writes `lut` to `-o` and prints the summary: one JSON object with --json (keys file, bytes,
+/// rows, key, target, seconds, seed), else `line(bytes, seconds)`.
+fn write_and_report(
+    args: &Args,
+    outputs: &mut Outputs,
+    lib: &RuleLibrary,
+    lut: &OffsetLut,
+    (target, start): (&Target, Instant),
+    line: impl FnOnce(u64, f64) -> String,
+) -> Result<()> {
+    let seconds = start.elapsed().as_secs_f64();
+    outputs.write("-o", |p| Ok(write_lut(p, lib, lut)?))?;
     let bytes = std::fs::metadata(&args.output)
         .map(|m| m.len())
         .with_context(|| args.output.display().to_string())?;
-    let summary = serde_json::json!({
-        "file": args.output.display().to_string(),
-        "bytes": bytes,
-        "rows": lut.rows(),
-        "key": design.name(),
-        "target": target.to_text(),
-        "seconds": (seconds * 1e3).round() / 1e3,
-        "seed": args.seed,
-    });
     if args.json {
+        let summary = serde_json::json!({
+            "file": args.output.display().to_string(),
+            "bytes": bytes,
+            "rows": lut.rows(),
+            "key": lut.design().name(),
+            "target": target.to_text(),
+            "seconds": (seconds * 1e3).round() / 1e3,
+            "seed": args.seed,
+        });
         print_object(&summary, true);
     } else {
-        println!(
-            "baked {} ({bytes} bytes, {} rows, key {}, target {}) in {seconds:.1} s",
-            args.output.display(),
-            lut.rows(),
-            design.name(),
-            target.to_text()
-        );
+        println!("{}", line(bytes, seconds));
     }
     Ok(())
 }
@@ -366,60 +397,19 @@ fn run_paths(
         params.describe()
     );
     meta.version = env!("CARGO_PKG_VERSION").to_string();
-    CANCEL.store(false, Ordering::SeqCst);
-    ctrlc::set_handler(|| {
-        if CANCEL.swap(true, Ordering::SeqCst) {
-            eprintln!("\ntrihex: error: bake cancelled (Ctrl-C); no table written");
-            std::process::exit(130);
-        }
-    })
-    .context("installing the Ctrl-C handler")?;
-    let bar = progress_bar();
     let start = Instant::now();
-    let mut log = ProgressLog::new(!std::io::stderr().is_terminal(), start);
-    let show = |p: &Progress| {
-        if bar.length() != Some(p.total.max(1)) {
-            bar.set_length(p.total.max(1));
-        }
-        bar.set_position(p.done.min(p.total));
-        bar.set_message(format!("interval to column {}", p.column));
-        log.report(p);
-    };
-    let baked = bake_paths(lib, &base, &objective, params, bounds, &CANCEL, show);
-    bar.finish_and_clear();
-    let paths = match baked {
-        Ok(paths) => paths,
-        Err(BakeError::Cancelled) => {
-            bail!("bake cancelled (Ctrl-C); no table written to {}", args.output.display())
-        }
-        Err(e) => return Err(e).context("baking path sets"),
-    };
+    let baked = with_progress("interval to column", |show| {
+        bake_paths(lib, &base, &objective, params, bounds, &CANCEL, show)
+    })?;
+    let paths = finished(baked, args, || "baking path sets".to_string())?;
     let lut = OffsetLut::from_fixed(lib, base.design(), base.fixed(), meta)?.with_paths(paths)?;
-    let seconds = start.elapsed().as_secs_f64();
-    outputs.write("-o", |p| Ok(write_lut(p, lib, &lut)?))?;
-    let bytes = std::fs::metadata(&args.output)
-        .map(|m| m.len())
-        .with_context(|| args.output.display().to_string())?;
-    let summary = serde_json::json!({
-        "file": args.output.display().to_string(),
-        "bytes": bytes,
-        "rows": lut.rows(),
-        "key": base.design().name(),
-        "target": target.to_text(),
-        "seconds": (seconds * 1e3).round() / 1e3,
-        "seed": args.seed,
-    });
-    if args.json {
-        print_object(&summary, true);
-    } else {
-        println!(
-            "baked path sets {} into {} ({bytes} bytes, {} rows) in {seconds:.1} s",
-            text,
+    write_and_report(args, &mut outputs, lib, &lut, (target, start), |bytes, seconds| {
+        format!(
+            "baked path sets {text} into {} ({bytes} bytes, {} rows) in {seconds:.1} s",
             args.output.display(),
             lut.rows()
-        );
-    }
-    Ok(())
+        )
+    })
 }
 
 /// The bake's objective for `target`, with the GBN kernel width `gbn_sigma` if given (refused

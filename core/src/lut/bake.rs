@@ -912,6 +912,22 @@ pub(super) fn fractional_children(
     }
 }
 
+/// Window units → the optimizer's torus for the first `column` ranks of `window`: (lo, scale),
+/// a point p mapping to (p − lo)·scale + 0.1. The children's bounding box, widened by ten
+/// column-1 spacings for the offsets, fits [0.1, 0.9]², so no interaction wraps around.
+pub(super) fn torus_frame(window: &Window, column: usize) -> (DVec2, f64) {
+    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    for p in 0..window.len() {
+        for i in 0..column {
+            lo = lo.min(window.child(p, i));
+            hi = hi.max(window.child(p, i));
+        }
+    }
+    let pad = 10.0 * window.spacing(1);
+    lo -= DVec2::splat(pad);
+    (lo, 0.8 / ((hi - lo).max_element() + pad))
+}
+
 /// What the lattice guard of one column reads.
 #[derive(Clone, Copy)]
 struct Guarded<'a> {
@@ -994,18 +1010,7 @@ fn optimize_column(
 ) -> Result<(), BakeError> {
     let parents = window.len();
     let n = parents * column;
-    // Window units → torus: the bounding box (widened for offsets) into [0.1, 0.9]², so no
-    // interaction wraps around.
-    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
-    for p in 0..parents {
-        for i in 0..column {
-            lo = lo.min(window.child(p, i));
-            hi = hi.max(window.child(p, i));
-        }
-    }
-    let pad = 10.0 * window.spacing(1);
-    lo -= DVec2::splat(pad);
-    let scale = 0.8 / ((hi - lo).max_element() + pad);
+    let (lo, scale) = torus_frame(window, column);
     let spacing = window.spacing(column) * scale;
     let mask: Vec<bool> = (0..n).map(|i| window.is_inner(i / column)).collect();
     let mut points = vec![DVec2::ZERO; n];

@@ -59,6 +59,7 @@ use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use super::key::KeyDesign;
+use super::paths::Paths;
 use super::table::{LutMeta, OffsetLut, STEPS_PER_SPACING, TableError, entries_per_row, entry};
 use crate::tiling::RuleLibrary;
 use crate::tiling::library_file::encode as encode_library;
@@ -170,7 +171,7 @@ pub fn encode(library: &RuleLibrary, lut: &OffsetLut) -> Vec<u8> {
     if let Some(paths) = lut.paths() {
         out.extend_from_slice(&(paths.before_to() as u32).to_le_bytes());
         out.extend_from_slice(&(paths.after_to() as u32).to_le_bytes());
-        for (at, len) in path_segments(paths.before_to(), paths.after_to()) {
+        for (at, len) in Paths::segments(paths.before_to(), paths.after_to()) {
             write_section(
                 &mut out,
                 paths.fixed().chunks_exact(paths.per_row()).map(|row| &row[at..at + len]),
@@ -195,22 +196,6 @@ fn write_section<'a>(out: &mut Vec<u8>, segments: impl Iterator<Item = &'a [[i8;
     for v in distinct.into_iter().flatten() {
         out.extend_from_slice(&[v[0] as u8, v[1] as u8]);
     }
-}
-
-/// The path sets' segments within a row, in file order: (start, entries) of B_c (c ≤
-/// `before_to`) and A_c for c = 2 … `after_to`.
-fn path_segments(before_to: usize, after_to: usize) -> Vec<(usize, usize)> {
-    let mut out = Vec::new();
-    let mut at = 0;
-    for c in 2..=after_to {
-        if c <= before_to {
-            out.push((at, c - 1));
-            at += c - 1;
-        }
-        out.push((at, c));
-        at += c;
-    }
-    out
 }
 
 /// Bytes per index entry of a version-3 section with `distinct` segments.
@@ -295,10 +280,10 @@ fn layout(
                 let word =
                     |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().expect("4 bytes")) as usize;
                 let (before_to, after_to) = (word(at), word(at + 4));
-                super::paths::Paths::check_bounds(before_to, after_to, lambda)
+                Paths::check_bounds(before_to, after_to, lambda)
                     .map_err(|_| LutFileError::Field { field: "path set bounds", value: after_to as u64 })?;
                 at += 8;
-                let lengths = path_segments(before_to, after_to);
+                let lengths = Paths::segments(before_to, after_to);
                 let sections = read(&mut at, &mut lengths.iter().map(|&(_, len)| len))?;
                 Some(((before_to, after_to), sections))
             } else {
@@ -388,13 +373,13 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
             return match paths {
                 None => Ok(lut),
                 Some(((before_to, after_to), sections)) => {
-                    let per_row = super::paths::Paths::entries_per_row(before_to, after_to);
-                    let starts = path_segments(before_to, after_to);
+                    let per_row = Paths::entries_per_row(before_to, after_to);
+                    let starts = Paths::segments(before_to, after_to);
                     let mut next = starts.iter();
                     let data = read_sections(bytes, &sections, rows, per_row, |_| {
                         next.next().expect("one per section").0
                     })?;
-                    let paths = super::paths::Paths::from_fixed(before_to, after_to, lambda, rows, data)
+                    let paths = Paths::from_fixed(before_to, after_to, lambda, rows, data)
                         .map_err(|e| LutFileError::Meta(e.to_string()))?;
                     Ok(lut.with_paths(paths)?)
                 }

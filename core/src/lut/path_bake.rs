@@ -15,7 +15,9 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use super::bake::{BakeError, BakeParams, Forces, MAX_MOVE_STEPS, Objective, Progress, check_params};
+use super::bake::{
+    BakeError, BakeParams, Forces, MAX_MOVE_STEPS, Objective, Progress, check_params, torus_frame,
+};
 use super::paths::Paths;
 use super::table::{OffsetLut, column1_starts, quantum};
 use super::window::Window;
@@ -150,17 +152,7 @@ fn optimize_interval(
 ) -> Result<(), BakeError> {
     let below = c - 1;
     let lambda = window.lambda();
-    // Window units → torus: the bounding box (widened for offsets) into [0.1, 0.9]².
-    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
-    for p in 0..window.len() {
-        for i in 0..c {
-            lo = lo.min(window.child(p, i));
-            hi = hi.max(window.child(p, i));
-        }
-    }
-    let pad = 10.0 * window.spacing(1);
-    lo -= DVec2::splat(pad);
-    let scale = 0.8 / ((hi - lo).max_element() + pad);
+    let (lo, scale) = torus_frame(window, c);
     let to_torus =
         |p: usize, i: usize, offset: DVec2| (window.child(p, i) + offset - lo) * scale + DVec2::splat(0.1);
     let mut grid = TorusGrid::new();

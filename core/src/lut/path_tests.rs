@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 use super::file::{LutFileError, decode, encode};
 use super::path_bake::{PathBounds, bake_paths};
 use super::paths::Paths;
-use super::tests::tiny_table;
+use super::tests::{reseal, tiny_table};
 use super::{BakeParams, Objective, OffsetLut};
 use crate::DVec2;
 use crate::sampling::{OffsetTable, ParentKey, Sampler, Transition, dither};
@@ -43,13 +43,6 @@ fn bake_tiny_paths() -> Paths {
 fn tiny_with_paths() -> &'static OffsetLut {
     static TABLE: OnceLock<OffsetLut> = OnceLock::new();
     TABLE.get_or_init(|| tiny_table().clone().with_paths(bake_tiny_paths()).unwrap())
-}
-
-/// The body's end: the bytes before the CRC.
-fn reseal(bytes: &mut [u8]) {
-    let end = bytes.len() - 4;
-    let crc = crc32fast::hash(&bytes[..end]);
-    bytes[end..].copy_from_slice(&crc.to_le_bytes());
 }
 
 #[test]

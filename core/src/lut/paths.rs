@@ -23,7 +23,7 @@
 //! are fixed point as the columns' ([`super::table`]): B_{c+1} in q_c from column c's start
 //! (the parent's centroid for c = 1), A_{c+1} in q_{c+1} from the child's centroid.
 
-use super::table::{MAX_STEPS, quantum};
+use super::table::{quantum, to_fixed};
 use crate::DVec2;
 use crate::tiling::RuleLibrary;
 
@@ -77,9 +77,25 @@ pub enum PathsError {
 }
 
 impl Paths {
+    /// The sets' segments within a row, in storage (and file) order: (first entry, entries)
+    /// of B_c (if c ≤ `before_to`), then A_c, for c = 2 … `after_to`.
+    pub fn segments(before_to: usize, after_to: usize) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        let mut at = 0;
+        for c in 2..=after_to {
+            if c <= before_to {
+                out.push((at, c - 1));
+                at += c - 1;
+            }
+            out.push((at, c));
+            at += c;
+        }
+        out
+    }
+
     /// Entries per row for B up to upper column `before_to` and A up to `after_to`.
     pub fn entries_per_row(before_to: usize, after_to: usize) -> usize {
-        (2..=after_to).map(|c| c + if c <= before_to { c - 1 } else { 0 }).sum()
+        Paths::segments(before_to, after_to).last().map_or(0, |&(at, len)| at + len)
     }
 
     /// Checks the bounds for λ = `lambda`.
@@ -104,11 +120,14 @@ impl Paths {
         if data.len() != rows * per_row {
             return Err(PathsError::Length { got: data.len(), expected: rows * per_row });
         }
+        // Each interval's first segment (B_c, or A_c where it has no B).
+        let mut segments = Paths::segments(before_to, after_to).into_iter();
         let mut starts = vec![0; after_to + 1];
-        let mut at = 0;
         for (c, start) in starts.iter_mut().enumerate().skip(2) {
-            *start = at;
-            at += c + if c <= before_to { c - 1 } else { 0 };
+            *start = segments.next().expect("one segment per set").0;
+            if c <= before_to {
+                segments.next();
+            }
         }
         Ok(Paths { before_to, after_to, per_row, starts, data })
     }
@@ -133,7 +152,7 @@ impl Paths {
                     let q = quantum(library, c - 1);
                     let start = if c == 2 { anchor } else { DVec2::ZERO };
                     for &v in &before[c][row * (c - 1)..(row + 1) * (c - 1)] {
-                        data.push(to_fixed(v, start, q).ok_or(PathsError::OutOfRange {
+                        data.push(to_fixed((v - start) / q).ok_or(PathsError::OutOfRange {
                             index: data.len(),
                             x: v.x,
                             y: v.y,
@@ -142,7 +161,7 @@ impl Paths {
                 }
                 let q = quantum(library, c);
                 for &v in &after[c][row * c..(row + 1) * c] {
-                    data.push(to_fixed(v, DVec2::ZERO, q).ok_or(PathsError::OutOfRange {
+                    data.push(to_fixed(v / q).ok_or(PathsError::OutOfRange {
                         index: data.len(),
                         x: v.x,
                         y: v.y,
@@ -211,14 +230,4 @@ impl Paths {
         let b = if c <= self.before_to { c - 1 } else { 0 };
         self.data[row * self.per_row + self.starts[c] + b + rank]
     }
-}
-
-/// `v` as fixed point in `q` steps from `start`, or None beyond ±[`MAX_STEPS`].
-fn to_fixed(v: DVec2, start: DVec2, q: f64) -> Option<[i8; 2]> {
-    let steps = (v - start) / q;
-    let f = |t: f64| {
-        let s = t.round();
-        (s.is_finite() && s.abs() <= MAX_STEPS).then_some(s as i8)
-    };
-    Some([f(steps.x)?, f(steps.y)?])
 }

@@ -588,7 +588,7 @@ fn from_fixed(v: [i8; 2], quantum: f64) -> DVec2 {
 }
 
 /// Steps to fixed point, or None if not finite or beyond ±[`MAX_STEPS`].
-fn to_fixed(steps: DVec2) -> Option<[i8; 2]> {
+pub(super) fn to_fixed(steps: DVec2) -> Option<[i8; 2]> {
     let q = |t: f64| {
         let s = t.round();
         (s.is_finite() && s.abs() <= MAX_STEPS).then_some(s as i8)

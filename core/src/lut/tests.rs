@@ -689,7 +689,7 @@ fn sections(bytes: &[u8], lut: &OffsetLut) -> Vec<Section> {
 }
 
 /// Rewrites the trailing CRC-32 so that only the structural checks can refuse `bytes`.
-fn reseal(bytes: &mut [u8]) {
+pub(crate) fn reseal(bytes: &mut [u8]) {
     let n = bytes.len() - 4;
     let crc = crc32fast::hash(&bytes[..n]);
     bytes[n..].copy_from_slice(&crc.to_le_bytes());

@@ -865,15 +865,20 @@ impl<'a> Sampler<'a> {
         // The offsets of the children of a tile whose rank range is ρ: the first ⌈ρ⌉ (those
         // the threshold emits unless lower ranks have zero density) in one table call.
         let paths = ctx.transition == Transition::Paths;
+        // One parent's first `out.len()` offsets at rank range `rho` (clamped), which the
+        // transition reads at `column`: on the parents' paths for Paths, else at the column.
+        let read = |rho: f64, column: f64, out: &mut [DVec2]| {
+            if paths {
+                ctx.offsets.path_offsets_at(key, rho, u, out);
+            } else {
+                ctx.offsets.offsets_at(key, column, out);
+            }
+        };
         let batch = |rho: f64, offsets: &mut [DVec2]| {
             let rho = rho.clamp(1.0, lambda);
             let column = ctx.transition.column(rho, u);
             let n = (column.ceil() as usize).min(self.lambda);
-            if paths {
-                ctx.offsets.path_offsets_at(key, rho, u, &mut offsets[..n]);
-            } else {
-                ctx.offsets.offsets_at(key, column, &mut offsets[..n]);
-            }
+            read(rho, column, &mut offsets[..n]);
             (column, n)
         };
         let offset = |offsets: &[DVec2], (column, n): (f64, usize), j: usize| {
@@ -939,11 +944,7 @@ impl<'a> Sampler<'a> {
                         values[n] = f;
                         n += 1;
                     }
-                    if paths {
-                        ctx.offsets.path_offsets_at(key, rho.clamp(1.0, lambda), u, &mut offsets[..n]);
-                    } else {
-                        ctx.offsets.offsets_at(key, column, &mut offsets[..n]);
-                    }
+                    read(rho.clamp(1.0, lambda), column, &mut offsets[..n]);
                 } else {
                     for j in 0..self.lambda {
                         if j as f64 + u >= reach {
