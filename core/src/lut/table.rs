@@ -262,7 +262,9 @@ impl OffsetLut {
     /// The offset of `rank` of `row` at rank range `rho` for a parent of dither `u` under
     /// [`Transition::Paths`] ([`super::paths`]): on the parent's path through its before or
     /// after set where the table has one, else at [`Transition::column`]'s column.
-    #[inline]
+    /// (Each read straight from the row, without [`Run`] or [`between_columns`]' dispatch:
+    /// the same operations, so the same bits.)
+    #[inline(always)]
     fn path_offset(&self, row: usize, rho: f64, u: f64, rank: usize) -> DVec2 {
         let lo = self.lower_column(rho);
         let t = rho - lo as f64;
@@ -272,15 +274,28 @@ impl OffsetLut {
         {
             if t < u {
                 if rank < lo && paths.has_before(c) {
-                    return lerp(self.row_offset(row, lo, rank), self.before_at(paths, row, c, rank), t / u);
+                    return lerp(self.entry(row, lo, rank), self.before_at(paths, row, c, rank), t / u);
                 }
             } else if rank < c && paths.has_after(c) {
                 let a = from_fixed(paths.after(row, c, rank), self.quantum[c]);
-                return lerp(a, self.row_offset(row, c, rank), (t - u) / (1.0 - u));
+                return lerp(a, self.entry(row, c, rank), (t - u) / (1.0 - u));
             }
         }
-        let column = Transition::Paths.column(rho, u);
-        between_columns(column, rank as u32, |k| self.row_offset(row, k as usize, rank))
+        // Transition::Paths.column's whole column, which between_columns reads at rank + 1
+        // at least.
+        let column = if t > 0.0 && t >= u { c } else { lo };
+        self.entry(row, column.max(rank + 1), rank)
+    }
+
+    /// [`Run::offset`] of `rank` < `column` in column `column` (1 … λ) of `row`, read straight
+    /// from the table (the same operations, so the same bits).
+    #[inline(always)]
+    fn entry(&self, row: usize, column: usize, rank: usize) -> DVec2 {
+        if column >= self.lambda {
+            return self.last[row * self.lambda + rank];
+        }
+        let a = from_fixed(self.data[self.start(row, column) + rank], self.quantum[column]);
+        if column == 1 { a + self.anchor[row] } else { a }
     }
 
     /// The key design.
