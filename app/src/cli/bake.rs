@@ -75,12 +75,12 @@ pub struct Args {
     #[arg(long, value_name = "LIST", requires = "from")]
     columns: Option<String>,
     /// Parents per bake window (about), overriding the --quick/full value.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::count_arg::parse_count)]
     parents: Option<usize>,
     /// Points per window, at least (default: ten times --parents): column r's window holds
     /// max(--parents, ⌈N/r⌉) parents, so the low columns (few points per parent) see every row
     /// of a fine key several times. 0: every column uses --parents.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::count_arg::parse_count)]
     min_points: Option<usize>,
     /// Descent iterations per column, overriding the --quick/full value.
     #[arg(long, value_name = "N")]
@@ -116,7 +116,7 @@ pub struct Args {
     /// With --lattice-guard: parents of the window the guard takes its classes from (every
     /// row it shows counts in the guard's sums). Default 320 000, which shows the rows of
     /// 99.9 % of the default tiling's parents; fewer build faster and leave rare rows' peaks.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::count_arg::parse_count)]
     lattice_class_parents: Option<usize>,
     /// Also optimize each column c for K fractional rank ranges between c − 1 and c (at
     /// c − 1 + k/(K + 1)), where the sampler interpolates the two columns' offsets and

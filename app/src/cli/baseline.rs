@@ -33,7 +33,7 @@ pub struct Args {
     #[arg(value_enum)]
     kind: Kind,
     /// Number of points (rounded to a square or lattice count where the set needs it).
-    #[arg(short = 'n', long = "count", value_name = "N")]
+    #[arg(short = 'n', long = "count", value_name = "N", value_parser = super::count_arg::parse_count)]
     count: usize,
     /// Seed of the random generator.
     #[arg(long, default_value_t = 1)]

@@ -128,17 +128,14 @@ pub struct Args {
     lut_proxy: Option<lut::ProxyDesign>,
 }
 
-/// Parses a point count: an integer, or a number like `1e5` that is one, from 1 to
-/// [`MAX_POINTS`].
+/// Parses a point count ([`super::count_arg::parse_count`]: an integer, or a number like
+/// `1e5` that is one), from 1 to [`MAX_POINTS`].
 fn parse_count(text: &str) -> Result<usize, String> {
-    let v: f64 = text.trim().parse().map_err(|_| format!("{text:?} is not a number"))?;
-    if !(v.is_finite() && v.fract() == 0.0) {
-        return Err(format!("{text:?} is not a whole number of points"));
-    }
-    if !(1.0..=MAX_POINTS as f64).contains(&v) {
+    let v = super::count_arg::parse_count(text)?;
+    if !(1..=MAX_POINTS).contains(&v) {
         return Err(format!("{text}: a size must be 1 to {MAX_POINTS} points"));
     }
-    Ok(v as usize)
+    Ok(v)
 }
 
 /// Runs `trihex bench`.

@@ -6,6 +6,7 @@
 pub(crate) mod bake;
 mod baseline;
 mod bench;
+mod count_arg;
 pub(crate) mod density_args;
 mod density_error;
 mod gen_rules;

@@ -46,7 +46,7 @@ pub struct Args {
     #[arg(value_name = "TARGET")]
     target: String,
     /// Number of points (2 to 4 000 000; `lloyd`: 3 to 1 000 000).
-    #[arg(short = 'n', long = "count", value_name = "N")]
+    #[arg(short = 'n', long = "count", value_name = "N", value_parser = super::count_arg::parse_count)]
     count: usize,
     /// Output point file: CSV (`x,y`), or the binary format when the name ends in `.thp`.
     #[arg(short = 'o', long = "output", value_name = "OUT.csv")]

@@ -62,7 +62,7 @@ pub struct Args {
     /// About this many points: in the window (or the density's domain), within 1% for
     /// N ≥ 10⁴ when a density is given. Without a density and window: every tile of the first
     /// level L that has at least N tiles in the square, inside a centred zoom sized for N.
-    #[arg(short = 'n', long = "count", value_name = "N")]
+    #[arg(short = 'n', long = "count", value_name = "N", value_parser = super::count_arg::parse_count)]
     count: usize,
     /// A density image (any format the `image` crate reads; darker is denser, see --invert).
     #[arg(long, value_name = "IMAGE", conflicts_with = "density_fn")]

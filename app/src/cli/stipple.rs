@@ -56,7 +56,7 @@ pub struct Args {
     image: PathBuf,
     /// About this many dots (the expected count of the sampler, which it meets within about
     /// 1% from 10⁴ dots on).
-    #[arg(short = 'n', long = "count", value_name = "N")]
+    #[arg(short = 'n', long = "count", value_name = "N", value_parser = super::count_arg::parse_count)]
     count: usize,
     /// The SVG page: Inkscape layer `1 stipples`, 1 user unit = 1 mm.
     #[arg(short = 'o', long = "output", value_name = "OUT.svg")]

@@ -20,6 +20,7 @@ fn centroids_are_about_n_in_the_unit_square_and_reproducible() {
         ("c.csv", &["--count", "2000", "--seed", "4"]),
         ("r.csv", &["--count", "2000", "--seed", "3", "--regular"]),
         ("a.thp", &["--count", "2000", "--seed", "3"]),
+        ("e.csv", &["--count", "2e3", "--seed", "3"]),
     ] {
         let o = sample(&path(name), extra);
         assert!(o.status.success(), "{name}: {}", stderr(&o));
@@ -27,6 +28,7 @@ fn centroids_are_about_n_in_the_unit_square_and_reproducible() {
     let a = std::fs::read(path("a.csv")).unwrap();
     assert!(a.starts_with(b"x,y\n"), "CSV header");
     assert_eq!(a, std::fs::read(path("b.csv")).unwrap(), "same seed, different bytes");
+    assert_eq!(a, std::fs::read(path("e.csv")).unwrap(), "--count 2e3 is --count 2000");
     assert_ne!(a, std::fs::read(path("c.csv")).unwrap(), "the seed changes nothing");
     assert_ne!(a, std::fs::read(path("r.csv")).unwrap(), "--regular changes nothing");
     let pts = read_xy(&path("a.csv"));
@@ -58,6 +60,9 @@ fn bad_sample_requests_are_refused() {
     let out = dir.path().join("x.csv");
     assert_refused(&sample(&out, &["--count", "0"]), "N = 0");
     assert_refused(&sample(&out, &["--count", "200000000"]), "N beyond the limit");
+    assert_refused(&sample(&out, &["--count", "2e8"]), "N beyond the limit, scientific notation");
+    assert_refused(&sample(&out, &["--count", "1.5"]), "a fractional count");
+    assert_refused(&sample(&out, &["--count", "-1e3"]), "a negative count");
     assert_refused(&sample(&out, &["--count", "100", "--lambda", "8"]), "λ = 8");
     assert_refused(&sample(&out, &["--count", "100", "--polyhex", "5"]), "m = 5");
     let o = trihex(&["sample", "--lut", "bnot", "--count", "100", "-o", out.to_str().unwrap()]);
