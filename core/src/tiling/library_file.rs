@@ -43,7 +43,9 @@
 //! hextiling with [`Hextiling::from_triplets`] (which validates it), checks that the stored
 //! pattern tag and seed are the ones [`encode`] derives from the triplets, and rebuilds the
 //! library with [`RuleLibrary::from_rules`], which validates every rule. The encoding is
-//! canonical: whatever `decode` accepts, [`encode`] turns back into the same bytes.
+//! canonical: whatever `decode` accepts, [`encode`] turns back into the same bytes. The files
+//! embedded in the build are decoded at start-up without the rules' validation (the checksum
+//! and every other check still run): the tests validate each of them in full.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -369,6 +371,18 @@ impl<'a> Reader<'a> {
 
 /// Decodes and validates a rule library (see the [module docs](self) for every check).
 pub fn decode(bytes: &[u8]) -> Result<RuleLibrary, LibraryFileError> {
+    decode_checked(bytes, true)
+}
+
+/// [`decode`] with every check but the rules' validation ([`RuleLibrary::validate`], most of
+/// the decoding time): for the files embedded in this build ([`super::shipped`]), which the
+/// tests decode with [`decode`]; the checksum still refuses a damaged file.
+pub(crate) fn decode_embedded(bytes: &[u8]) -> Result<RuleLibrary, LibraryFileError> {
+    decode_checked(bytes, false)
+}
+
+/// [`decode`], validating the rules only if `validate`.
+fn decode_checked(bytes: &[u8], validate: bool) -> Result<RuleLibrary, LibraryFileError> {
     // Magic and version.
     let head = &bytes[..bytes.len().min(MAGIC.len())];
     if head != &MAGIC[..head.len()] {
@@ -447,7 +461,12 @@ pub fn decode(bytes: &[u8]) -> Result<RuleLibrary, LibraryFileError> {
         rules.push(children);
     }
     debug_assert_eq!(r.pos, body.len());
-    RuleLibrary::from_rules(&hextiles, params, rules).map_err(LibraryFileError::Rules)
+    if validate {
+        RuleLibrary::from_rules(&hextiles, params, rules)
+    } else {
+        RuleLibrary::from_trusted_rules(&hextiles, params, rules)
+    }
+    .map_err(LibraryFileError::Rules)
 }
 
 /// Reads the params block; `m` from the header.
@@ -647,6 +666,13 @@ mod tests {
         let q = i32::from_le_bytes(moved[q_at..q_at + 4].try_into().unwrap());
         moved[q_at..q_at + 4].copy_from_slice(&(q + 1).to_le_bytes());
         reseal(&mut moved);
+        // The embedded files' decoding leaves the rules to the tests: it takes the moved
+        // child, but not the same file unsealed (its checksum).
+        assert!(decode_embedded(&moved).is_ok());
+        let mut unsealed = moved.clone();
+        let n = unsealed.len();
+        unsealed[n - 4..].copy_from_slice(&good[n - 4..]);
+        assert!(matches!(decode_embedded(&unsealed), Err(LibraryFileError::Checksum { .. })));
         let e = decode(&moved).unwrap_err();
         assert!(
             matches!(

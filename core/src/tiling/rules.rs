@@ -648,6 +648,20 @@ impl RuleLibrary {
         params: RuleParams,
         rules: Vec<Vec<Child>>,
     ) -> Result<RuleLibrary, RuleError> {
+        let library = RuleLibrary::from_trusted_rules(hextiles, params, rules)?;
+        library.validate()?;
+        Ok(library)
+    }
+
+    /// [`RuleLibrary::from_rules`] without [`RuleLibrary::validate`]: only for the rule files
+    /// embedded in this build ([`super::shipped`]), which the tests validate in full and whose
+    /// checksum is verified on decoding. Rules that do not validate make a library that may
+    /// panic when walked.
+    pub(crate) fn from_trusted_rules(
+        hextiles: &Hextiling,
+        params: RuleParams,
+        rules: Vec<Vec<Child>>,
+    ) -> Result<RuleLibrary, RuleError> {
         let shapes = ShapeSet::new(hextiles, Polyhexes::new(params.cells_per_tile)?);
         let rules = rules
             .into_iter()
@@ -658,9 +672,7 @@ impl RuleLibrary {
                 Rule { shape, children, energy }
             })
             .collect();
-        let library = RuleLibrary { params, hextiles: hextiles.clone(), shapes, rules };
-        library.validate()?;
-        Ok(library)
+        Ok(RuleLibrary { params, hextiles: hextiles.clone(), shapes, rules })
     }
 
     /// Reorders every rule's children: `order[s][r]` is the current index of the child that

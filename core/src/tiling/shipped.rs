@@ -12,9 +12,12 @@
 //! `trihex gen-rules --lambda L --polyhex M [--regular]`, stored in `resources/rules/`
 //! ([`LibraryKey::file_name`], format [`super::library_file`], listed with their sizes,
 //! generation times and checksums in `resources/rules/MANIFEST.md`) and embedded in the
-//! binary; [`library`] decodes and validates such a file once per process instead of
+//! binary; [`library`] decodes such a file once per process instead of
 //! generating. Tests regenerate the λ = 37, m = 3 files (shuffled and regular) and compare
-//! bytes, and decode every shipped file. Keys without a file are generated on first use.
+//! bytes, and decode and validate every shipped file; at start-up only the checksum and the
+//! header are checked, not the rules (their validation took 18 ms of the 31 ms that
+//! `trihex sample --count 10 --lut none` took). Keys
+//! without a file are generated on first use.
 //!
 //! The shipped keys ([`SHIPPED`]), each shuffled and regular: every λ ∈ {7, 19, 37, 61} with
 //! every m ∈ 1..=4, except λ = 61, m = 4 (its generation takes over 4 minutes).
@@ -24,7 +27,7 @@ use std::sync::{Mutex, OnceLock};
 
 use serde::{Deserialize, Serialize};
 
-use super::library_file::{LibraryFileError, decode};
+use super::library_file::{LibraryFileError, decode_embedded};
 use super::{Hextiling, RuleError, RuleLibrary, RuleParams, ShuffleMode};
 use crate::lattice::Subdivision;
 
@@ -141,16 +144,18 @@ pub fn shipped_bytes(key: LibraryKey) -> Option<&'static [u8]> {
     SHIPPED.iter().find(|(k, _)| *k == key).map(|&(_, bytes)| bytes)
 }
 
-/// The shipped library of `key`, decoded and validated (see [`super::library_file`]), or
+/// The shipped library of `key`, decoded with its checksum verified (the rules themselves
+/// are validated by the tests, see [`super::library_file`]), or
 /// `None` if `key` is not shipped. Errors: a damaged file, or one that does not hold the
 /// library of `key` ([`LibraryFileError::KeyMismatch`]: other parameters or hextiles).
 pub fn shipped_library(key: LibraryKey) -> Option<Result<RuleLibrary, LibraryFileError>> {
     shipped_bytes(key).map(|bytes| decode_for_key(key, bytes))
 }
 
-/// Decodes `bytes` and checks that they hold the library of `key`.
+/// Decodes `bytes` (checksum, header and fields, not the rules' validation, which the tests
+/// run on every shipped file) and checks that they hold the library of `key`.
 fn decode_for_key(key: LibraryKey, bytes: &[u8]) -> Result<RuleLibrary, LibraryFileError> {
-    let lib = decode(bytes)?;
+    let lib = decode_embedded(bytes)?;
     let hextiles = key.hextiling().map_err(LibraryFileError::Rules)?;
     if *lib.params() != key.params() || *lib.hextiles() != hextiles {
         return Err(LibraryFileError::KeyMismatch { key: key.to_string() });
@@ -202,6 +207,10 @@ mod tests {
         for &(key, bytes) in SHIPPED {
             let lib = shipped_library(key).unwrap().unwrap_or_else(|e| panic!("{key}: {e}"));
             assert_eq!(encode(&lib), bytes, "{key}");
+            // The start-up decoding skips the rules' validation; every shipped file passes it.
+            let validated =
+                crate::tiling::library_file::decode(bytes).unwrap_or_else(|e| panic!("{key}: {e}"));
+            assert_eq!(encode(&validated), bytes, "{key}: validated decoding");
             assert_eq!(
                 lib.shapes().len(),
                 crate::tiling::FIXED_POLYHEX_COUNTS[key.polyhex as usize - 1] * key.lambda as usize
