@@ -15,9 +15,8 @@
 //! binary; [`library`] decodes such a file once per process instead of
 //! generating. Tests regenerate the λ = 37, m = 3 files (shuffled and regular) and compare
 //! bytes, and decode and validate every shipped file; at start-up only the checksum and the
-//! header are checked, not the rules (their validation took 18 ms of the 31 ms that
-//! `trihex sample --count 10 --lut none` took). Keys
-//! without a file are generated on first use.
+//! header are checked, not the rules, whose validation cost more than the rest of a start-up
+//! without a table. Keys without a file are generated on first use.
 //!
 //! The shipped keys ([`SHIPPED`]), each shuffled and regular: every λ ∈ {7, 19, 37, 61} with
 //! every m ∈ 1..=4, except λ = 61, m = 4 (its generation takes over 4 minutes).
