@@ -296,6 +296,30 @@ fn layout(
 
 /// Decodes and validates a table for `library` (module docs).
 pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileError> {
+    decode_checked(library, bytes, Canonical::Checked)
+}
+
+/// [`decode`] without the check that no two distinct segments are alike (the encoding's
+/// canonical form, a hash of every segment): for the tables embedded in this build
+/// ([`super::shipped`]), whose canonical encoding the tests check. Every check that keeps
+/// the table sound (header, lengths, checksum, every index in range) still runs.
+pub(crate) fn decode_embedded(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileError> {
+    decode_checked(library, bytes, Canonical::Trusted)
+}
+
+/// Whether [`decode_checked`] checks that distinct items are distinct.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Canonical {
+    Checked,
+    Trusted,
+}
+
+/// [`decode`], the canonical form checked as `canonical` says.
+fn decode_checked(
+    library: &RuleLibrary,
+    bytes: &[u8],
+    canonical: Canonical,
+) -> Result<OffsetLut, LutFileError> {
     if bytes.len() < 8 || &bytes[..8] != MAGIC {
         return Err(LutFileError::Magic);
     }
@@ -363,12 +387,17 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
             let stored: Vec<&[u8]> =
                 bytes[rows_at..rows_at + 2 * distinct * per_row].chunks_exact(2 * per_row).collect();
             let index: Vec<usize> = (0..rows).map(|r| u32_at(index + 4 * r) as usize).collect();
-            check_index(&index, &stored, ["row index", "distinct rows (unused)", "distinct row (repeated)"])?;
+            check_index(
+                &index,
+                &stored,
+                ["row index", "distinct rows (unused)", "distinct row (repeated)"],
+                canonical,
+            )?;
             let stored: Vec<Vec<[i8; 2]>> = stored.iter().map(|row| pairs(row)).collect();
             index.iter().flat_map(|&i| stored[i].iter().copied()).collect()
         }
         Layout::Columns(sections, paths) => {
-            let data = read_sections(bytes, &sections, rows, per_row, |s| entry(s.column, 0));
+            let data = read_sections(bytes, &sections, (rows, per_row), canonical, |s| entry(s.column, 0));
             let lut = OffsetLut::from_fixed(library, design, data?, meta)?;
             return match paths {
                 None => Ok(lut),
@@ -376,7 +405,7 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
                     let per_row = Paths::entries_per_row(before_to, after_to);
                     let starts = Paths::segments(before_to, after_to);
                     let mut next = starts.iter();
-                    let data = read_sections(bytes, &sections, rows, per_row, |_| {
+                    let data = read_sections(bytes, &sections, (rows, per_row), canonical, |_| {
                         next.next().expect("one per section").0
                     })?;
                     let paths = Paths::from_fixed(before_to, after_to, lambda, rows, data)
@@ -390,43 +419,40 @@ pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileE
 }
 
 /// The entries of `sections` (one segment per row each), placed in rows of `per_row` entries
-/// at `first(section)`; every index checked.
+/// at `first(section)`; every index checked (and the segments' distinctness if `canonical`
+/// says so).
 fn read_sections(
     bytes: &[u8],
     sections: &[Section],
-    rows: usize,
-    per_row: usize,
+    (rows, per_row): (usize, usize),
+    canonical: Canonical,
     mut first: impl FnMut(&Section) -> usize,
 ) -> Result<Vec<[i8; 2]>, LutFileError> {
-    let pairs = |b: &[u8]| b.chunks_exact(2).map(|c| [c[0] as i8, c[1] as i8]).collect::<Vec<_>>();
     let mut data = vec![[0i8; 2]; rows * per_row];
-    {
-        {
-            for section in sections {
-                let &Section { column, distinct, index } = section;
-                let width = index_width(distinct);
-                let segments_at = index + width * rows;
-                let stored: Vec<&[u8]> = bytes[segments_at..segments_at + 2 * column * distinct]
-                    .chunks_exact(2 * column)
-                    .collect();
-                let index: Vec<usize> = bytes[index..segments_at]
-                    .chunks_exact(width)
-                    .map(|b| match *b {
-                        [lo, hi] => usize::from(u16::from_le_bytes([lo, hi])),
-                        _ => u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize,
-                    })
-                    .collect();
-                check_index(
-                    &index,
-                    &stored,
-                    ["segment index", "distinct segments (unused)", "distinct segment (repeated)"],
-                )?;
-                // Each distinct segment decoded once, then copied to every row that has it.
-                let stored: Vec<Vec<[i8; 2]>> = stored.iter().map(|segment| pairs(segment)).collect();
-                let first = first(section);
-                for (row, &i) in data.chunks_exact_mut(per_row).zip(&index) {
-                    row[first..first + column].copy_from_slice(&stored[i]);
-                }
+    for section in sections {
+        let &Section { column, distinct, index } = section;
+        let width = index_width(distinct);
+        let segments_at = index + width * rows;
+        let stored: Vec<&[u8]> =
+            bytes[segments_at..segments_at + 2 * column * distinct].chunks_exact(2 * column).collect();
+        let index: Vec<usize> = bytes[index..segments_at]
+            .chunks_exact(width)
+            .map(|b| match *b {
+                [lo, hi] => usize::from(u16::from_le_bytes([lo, hi])),
+                _ => u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize,
+            })
+            .collect();
+        check_index(
+            &index,
+            &stored,
+            ["segment index", "distinct segments (unused)", "distinct segment (repeated)"],
+            canonical,
+        )?;
+        // Each row's segment decoded straight from the file's bytes.
+        let first = first(section);
+        for (row, &i) in data.chunks_exact_mut(per_row).zip(&index) {
+            for (to, from) in row[first..first + column].iter_mut().zip(stored[i].chunks_exact(2)) {
+                *to = [from[0] as i8, from[1] as i8];
             }
         }
     }
@@ -451,7 +477,12 @@ fn first_use_index<'a>(items: impl Iterator<Item = &'a [[i8; 2]]>) -> (Vec<u32>,
 /// Refuses an index that [`first_use_index`] would not have written: an index out of range,
 /// distinct content not numbered in order of first use, or two distinct items alike.
 /// `fields` names, for the error, the index, an unused item and a repeated one.
-fn check_index(index: &[usize], stored: &[&[u8]], fields: [&'static str; 3]) -> Result<(), LutFileError> {
+fn check_index(
+    index: &[usize],
+    stored: &[&[u8]],
+    fields: [&'static str; 3],
+    canonical: Canonical,
+) -> Result<(), LutFileError> {
     let mut next = 0;
     for &i in index {
         if i > next || i >= stored.len() {
@@ -463,6 +494,9 @@ fn check_index(index: &[usize], stored: &[&[u8]], fields: [&'static str; 3]) -> 
     }
     if next != stored.len() {
         return Err(LutFileError::Field { field: fields[1], value: stored.len() as u64 });
+    }
+    if canonical == Canonical::Trusted {
+        return Ok(());
     }
     let mut seen = HashSet::with_capacity(stored.len());
     if let Some(dup) = stored.iter().position(|item| !seen.insert(*item)) {

@@ -8,12 +8,13 @@
 //! Each table is baked for the default tiling (λ = 37, trihexes m = 3,
 //! shuffled borders) by `trihex bake`; `resources/lut/MANIFEST.md` records the commands, parameters, seeds, sizes
 //! and checksums. A table is decoded and validated (magic, version, CRC-32,
-//! the rule library's checksum) the first time it is asked for, then kept for the life of the
+//! the rule library's checksum, every index; its canonical form is the tests' to check) the
+//! first time it is asked for, then kept for the life of the
 //! process; a damaged table is refused with the reason, every time it is asked for.
 
 use std::sync::OnceLock;
 
-use super::file::{decode, library_checksum};
+use super::file::{decode_embedded, library_checksum};
 use super::table::OffsetLut;
 use crate::tiling::RuleLibrary;
 use crate::tiling::shipped::{LibraryKey, library};
@@ -100,7 +101,8 @@ pub fn load(name: &str, library_in_use: &RuleLibrary) -> Result<&'static OffsetL
     if !same {
         return Err(ShippedError::OtherTiling { name: shipped.name });
     }
-    let table = shipped.table.get_or_init(|| decode(default, shipped.bytes).map_err(|e| e.to_string()));
+    let table =
+        shipped.table.get_or_init(|| decode_embedded(default, shipped.bytes).map_err(|e| e.to_string()));
     table.as_ref().map_err(|reason| ShippedError::Damaged { name: shipped.name, reason: reason.clone() })
 }
 
@@ -126,6 +128,9 @@ mod tests {
             let version = if table.paths().is_some() { crate::lut::file::VERSION } else { 3 };
             assert_eq!(stored[8..12], version.to_le_bytes(), "{name}: format version");
             assert!(crate::lut::encode(default, table) == stored, "{name}: not canonical");
+            // The start-up decoding skips the distinctness check; the full one takes the file too.
+            let full = crate::lut::file::decode(default, stored).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(full == *table, "{name}: the full decoding differs");
         }
         // Controls: another tiling, an unknown name, and the bytes of a damaged copy.
         let other = library(LibraryKey { lambda: 19, ..LibraryKey::default() }).unwrap();
@@ -134,6 +139,7 @@ mod tests {
         let mut damaged = bytes("step").unwrap().to_vec();
         let middle = damaged.len() / 2;
         damaged[middle] ^= 0x10;
-        assert!(decode(default, &damaged).is_err());
+        assert!(decode_embedded(default, &damaged).is_err());
+        assert!(crate::lut::file::decode(default, &damaged).is_err());
     }
 }

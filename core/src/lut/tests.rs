@@ -759,6 +759,12 @@ fn a_damaged_segment_index_is_refused_even_with_a_valid_checksum() {
     alike.copy_within(segments_at..segments_at + segment, segments_at + segment);
     reseal(&mut alike);
     refuse(&alike, "repeated distinct segment");
+    // The embedded tables' decoding leaves the canonical form to the tests: it takes the
+    // repeated segment (a sound table) but none of the unsound indexes.
+    assert!(crate::lut::file::decode_embedded(lib(), &alike).is_ok());
+    for bad in [set_index(7, 9), set_index(1, 2)] {
+        assert!(crate::lut::file::decode_embedded(lib(), &bad).is_err());
+    }
     // More distinct segments than rows, none, and one too many (the sections shift).
     for count in [0u32, lut.rows() as u32 + 1, 6] {
         let mut bad = bytes.clone();
