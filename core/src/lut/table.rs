@@ -168,18 +168,25 @@ impl OffsetLut {
         // operations of `Run::offset`, so the same bits), as the largest squared length (a
         // square root is monotone, so its root is the largest length; one root, not one per
         // entry in a serial chain).
+        // Column 1 per entry (its anchors differ by row), the others through their largest
+        // integer norms ([`LargestEntries`]).
         let mut max: f64 = 0.0;
+        let mut largest = vec![LargestEntries::default(); lambda];
         for (row, fixed) in data.chunks_exact(per_row).enumerate() {
             for column in 1..lambda {
                 let (to, from) = (lut.start(row, column), entry(column, 0));
                 let run = &fixed[from..from + column];
                 lut.data[to..to + column].copy_from_slice(run);
-                let q = lut.quantum[column];
-                for &v in run {
-                    let o = from_fixed(v, q);
-                    max = max.max(if column == 1 { o + lut.anchor[row] } else { o }.length_squared());
+                if column == 1 {
+                    let o = from_fixed(run[0], lut.quantum[1]) + lut.anchor[row];
+                    max = max.max(o.length_squared());
+                } else {
+                    run.iter().for_each(|&v| largest[column].add(v));
                 }
             }
+        }
+        for (column, l) in largest.iter().enumerate().skip(2) {
+            max = max.max(l.max_squared(lut.quantum[column]));
         }
         lut.last = derive_last_column(library, &lut);
         lut.max_offset = lut.last.iter().map(|v| v.length()).fold(max.sqrt(), f64::max);
@@ -227,11 +234,29 @@ impl OffsetLut {
                 expected: rows,
             });
         }
-        self.paths = Some(paths);
+        // B_2 per entry (column 1's anchors), every other set through its largest integer
+        // norms ([`LargestEntries`]): the largest of `each_path_entry`'s squared lengths.
         let mut max: f64 = 0.0;
+        let mut largest = vec![(LargestEntries::default(), LargestEntries::default()); paths.after_to() + 1];
         for row in 0..rows {
-            self.each_path_entry(row, |o| max = max.max(o.length_squared()));
+            for (c, (before, after)) in largest.iter_mut().enumerate().skip(2) {
+                if paths.has_before(c) {
+                    for &v in paths.before_run(row, c) {
+                        if c == 2 {
+                            max =
+                                max.max((from_fixed(v, self.quantum[1]) + self.anchor[row]).length_squared());
+                        } else {
+                            before.add(v);
+                        }
+                    }
+                }
+                paths.after_run(row, c).iter().for_each(|&v| after.add(v));
+            }
         }
+        for (c, (before, after)) in largest.iter().enumerate().skip(2) {
+            max = max.max(before.max_squared(self.quantum[c - 1])).max(after.max_squared(self.quantum[c]));
+        }
+        self.paths = Some(paths);
         self.max_offset = self.max_offset.max(max.sqrt());
         Ok(self)
     }
@@ -609,6 +634,36 @@ pub(super) fn to_fixed(steps: DVec2) -> Option<[i8; 2]> {
         (s.is_finite() && s.abs() <= MAX_STEPS).then_some(s as i8)
     };
     Some([q(steps.x)?, q(steps.y)?])
+}
+
+/// The fixed-point entries of the largest integer norm x² + y² among those added: enough to
+/// find the largest `from_fixed(v, q).length_squared()` over all of them, the same bits, at a
+/// fraction of the cost. Its rounding (a few ulps) cannot reorder entries of different
+/// integer norms, whose relative gap is at least 1/(2·128²); entries of the same norm are all
+/// kept and measured.
+#[derive(Clone, Debug, Default)]
+struct LargestEntries {
+    norm: i32,
+    entries: Vec<[i8; 2]>,
+}
+
+impl LargestEntries {
+    #[inline]
+    fn add(&mut self, v: [i8; 2]) {
+        let norm = i32::from(v[0]).pow(2) + i32::from(v[1]).pow(2);
+        if norm > self.norm {
+            self.norm = norm;
+            self.entries.clear();
+        }
+        if norm == self.norm && !self.entries.contains(&v) {
+            self.entries.push(v);
+        }
+    }
+
+    /// The largest squared length of the entries at `quantum` (0 for none).
+    fn max_squared(&self, quantum: f64) -> f64 {
+        self.entries.iter().map(|&v| from_fixed(v, quantum).length_squared()).fold(0.0, f64::max)
+    }
 }
 
 /// One column of one row of an [`OffsetLut`]: the offsets of ranks 0 … column − 1.
