@@ -307,7 +307,8 @@ impl OffsetLut {
             }
         }
         // Transition::Paths.column's whole column, which between_columns reads at rank + 1
-        // at least.
+        // at least: its rule on the `lo` and `t` found above (calling it would floor ρ a
+        // second time per child, on the hot path).
         let column = if t > 0.0 && t >= u { c } else { lo };
         self.entry(row, column.max(rank + 1), rank)
     }
