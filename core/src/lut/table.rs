@@ -178,8 +178,7 @@ impl OffsetLut {
                 let run = &fixed[from..from + column];
                 lut.data[to..to + column].copy_from_slice(run);
                 if column == 1 {
-                    let o = from_fixed(run[0], lut.quantum[1]) + lut.anchor[row];
-                    max = max.max(o.length_squared());
+                    max = max.max(lut.entry(row, 1, 0).length_squared());
                 } else {
                     run.iter().for_each(|&v| largest[column].add(v));
                 }
@@ -240,15 +239,10 @@ impl OffsetLut {
         let mut largest = vec![(LargestEntries::default(), LargestEntries::default()); paths.after_to() + 1];
         for row in 0..rows {
             for (c, (before, after)) in largest.iter_mut().enumerate().skip(2) {
-                if paths.has_before(c) {
-                    for &v in paths.before_run(row, c) {
-                        if c == 2 {
-                            max =
-                                max.max((from_fixed(v, self.quantum[1]) + self.anchor[row]).length_squared());
-                        } else {
-                            before.add(v);
-                        }
-                    }
+                if c == 2 && paths.has_before(2) {
+                    max = max.max(self.before_at(&paths, row, 2, 0).length_squared());
+                } else if paths.has_before(c) {
+                    paths.before_run(row, c).iter().for_each(|&v| before.add(v));
                 }
                 paths.after_run(row, c).iter().for_each(|&v| after.add(v));
             }
