@@ -54,13 +54,18 @@
 //! the section counts call for (before allocating), the checksum, then the metadata and every
 //! index (in range, distinct content numbered in order of first use, no two alike). The
 //! encoding is canonical: decoding then encoding gives the same bytes.
+//!
+//! The decoded table keeps the sections as they are ([`super::segments`]): a file read at
+//! run time is copied once, an embedded one ([`decode_embedded`]) is read in place, its
+//! canonical form left to the tests (only the indices' range is checked at start-up).
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 use std::path::Path;
 
 use super::key::KeyDesign;
 use super::paths::Paths;
-use super::table::{LutMeta, OffsetLut, STEPS_PER_SPACING, TableError, entries_per_row, entry};
+use super::segments::{Canonical, Segments, SegmentsError, index_width};
+use super::table::{LutMeta, OffsetLut, STEPS_PER_SPACING, TableError, entries_per_row};
 use crate::tiling::RuleLibrary;
 use crate::tiling::library_file::encode as encode_library;
 
@@ -163,44 +168,18 @@ pub fn encode(library: &RuleLibrary, lut: &OffsetLut) -> Vec<u8> {
     out.extend_from_slice(&lut.meta().seed.to_le_bytes());
     out.extend_from_slice(&(meta.len() as u32).to_le_bytes());
     out.extend_from_slice(meta.as_bytes());
-    let fixed = lut.fixed();
-    for column in 1..lambda as usize {
-        let first = entry(column, 0);
-        write_section(&mut out, fixed.chunks_exact(per_row).map(|row| &row[first..first + column]));
-    }
+    // The stored sections as they are (canonical: built by `Segments::from_rows`, or decoded).
+    let columns = lut.columns();
+    (0..columns.sets()).for_each(|s| out.extend_from_slice(columns.section(s)));
     if let Some(paths) = lut.paths() {
         out.extend_from_slice(&(paths.before_to() as u32).to_le_bytes());
         out.extend_from_slice(&(paths.after_to() as u32).to_le_bytes());
-        for (at, len) in Paths::segments(paths.before_to(), paths.after_to()) {
-            write_section(
-                &mut out,
-                paths.fixed().chunks_exact(paths.per_row()).map(|row| &row[at..at + len]),
-            );
-        }
+        let sets = paths.stored();
+        (0..sets.sets()).for_each(|s| out.extend_from_slice(sets.section(s)));
     }
     let crc = crc32fast::hash(&out);
     out.extend_from_slice(&crc.to_le_bytes());
     out
-}
-
-/// One section: the distinct count, the index and the distinct segments of `segments` (one
-/// per row).
-fn write_section<'a>(out: &mut Vec<u8>, segments: impl Iterator<Item = &'a [[i8; 2]]>) {
-    let (index, distinct) = first_use_index(segments);
-    out.extend_from_slice(&(distinct.len() as u32).to_le_bytes());
-    if index_width(distinct.len()) == 2 {
-        index.iter().for_each(|&i| out.extend_from_slice(&(i as u16).to_le_bytes()));
-    } else {
-        index.iter().for_each(|&i| out.extend_from_slice(&i.to_le_bytes()));
-    }
-    for v in distinct.into_iter().flatten() {
-        out.extend_from_slice(&[v[0] as u8, v[1] as u8]);
-    }
-}
-
-/// Bytes per index entry of a version-3 section with `distinct` segments.
-fn index_width(distinct: usize) -> usize {
-    if distinct <= 1 << 16 { 2 } else { 4 }
 }
 
 /// Where a file's offsets lie, by format version: its structure, read before the checksum
@@ -219,10 +198,8 @@ enum Layout {
 struct Section {
     /// Entries per segment (a column c: c).
     column: usize,
-    /// Its distinct segments U_c.
-    distinct: usize,
-    /// Where its index (`index_width(distinct)` bytes per row) starts; its segments follow.
-    index: usize,
+    /// Where it starts (its count of distinct segments).
+    at: usize,
 }
 
 /// Reads the layout of the body that starts at `start` and the offset of the checksum that
@@ -267,7 +244,7 @@ fn layout(
                             value: distinct as u64,
                         });
                     }
-                    sections.push(Section { column, distinct, index: *at + 4 });
+                    sections.push(Section { column, at: *at });
                     *at += 4 + index_width(distinct) * rows + 2 * column * distinct;
                 }
                 Ok(sections)
@@ -294,32 +271,64 @@ fn layout(
     }
 }
 
-/// Decodes and validates a table for `library` (module docs).
+/// Decodes and validates a table for `library` (module docs); the table holds a copy of the
+/// file's sections.
 pub fn decode(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileError> {
-    decode_checked(library, bytes, Canonical::Checked)
+    decode_checked(library, Source::Read(bytes), Canonical::Checked)
 }
 
-/// [`decode`] without the check that no two distinct segments are alike (the encoding's
-/// canonical form, a hash of every segment): for the tables embedded in this build
-/// ([`super::shipped`]), whose canonical encoding the tests check. Every check that keeps
-/// the table sound (header, lengths, checksum, every index in range) still runs.
-pub(crate) fn decode_embedded(library: &RuleLibrary, bytes: &[u8]) -> Result<OffsetLut, LutFileError> {
-    decode_checked(library, bytes, Canonical::Trusted)
+/// [`decode`] of a table embedded in this build ([`super::shipped`]), read in place (its
+/// sections are not copied), without the check that no two distinct segments are alike (the
+/// encoding's canonical form, a hash of every segment), which the tests make. Every check
+/// that keeps the table sound (header, lengths, checksum, every index in range) still runs.
+pub(crate) fn decode_embedded(
+    library: &RuleLibrary,
+    bytes: &'static [u8],
+) -> Result<OffsetLut, LutFileError> {
+    decode_checked(library, Source::Embedded(bytes), Canonical::Trusted)
 }
 
-/// Whether [`decode_checked`] checks that distinct items are distinct.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Canonical {
-    Checked,
-    Trusted,
+/// Where [`decode_checked`]'s bytes come from: kept in place, or read (and copied).
+#[derive(Clone, Copy)]
+enum Source<'a> {
+    Embedded(&'static [u8]),
+    Read(&'a [u8]),
+}
+
+impl Source<'_> {
+    fn bytes(&self) -> &[u8] {
+        match *self {
+            Source::Embedded(b) => b,
+            Source::Read(b) => b,
+        }
+    }
+
+    /// The sets of segments of `lens` entries whose sections follow each other from `start`.
+    fn segments(
+        &self,
+        start: usize,
+        rows: usize,
+        lens: &[usize],
+        canonical: Canonical,
+    ) -> Result<Segments, LutFileError> {
+        let parsed = match *self {
+            Source::Embedded(b) => Segments::parse_static(b, start, rows, lens, canonical),
+            Source::Read(b) => Segments::parse_copied(b, start, rows, lens, canonical),
+        };
+        parsed.map(|(segments, _)| segments).map_err(|e| match e {
+            SegmentsError::Length { got, expected } => LutFileError::Length { got, expected },
+            SegmentsError::Field { field, value } => LutFileError::Field { field, value },
+        })
+    }
 }
 
 /// [`decode`], the canonical form checked as `canonical` says.
 fn decode_checked(
     library: &RuleLibrary,
-    bytes: &[u8],
+    source: Source<'_>,
     canonical: Canonical,
 ) -> Result<OffsetLut, LutFileError> {
+    let bytes = source.bytes();
     if bytes.len() < 8 || &bytes[..8] != MAGIC {
         return Err(LutFileError::Magic);
     }
@@ -397,18 +406,20 @@ fn decode_checked(
             index.iter().flat_map(|&i| stored[i].iter().copied()).collect()
         }
         Layout::Columns(sections, paths) => {
-            let data = read_sections(bytes, &sections, (rows, per_row), canonical, |s| entry(s.column, 0));
-            let lut = OffsetLut::from_fixed(library, design, data?, meta)?;
+            let lens = |sections: &[Section]| sections.iter().map(|s| s.column).collect::<Vec<_>>();
+            let columns = source.segments(sections[0].at, rows, &lens(&sections), canonical)?;
+            let lut = OffsetLut::from_columns(library, design, columns, meta)?;
             return match paths {
                 None => Ok(lut),
+                Some(((before_to, after_to), sections)) if sections.is_empty() => {
+                    let empty = Segments::from_rows(&[], rows, 0, &[]);
+                    let paths = Paths::from_segments(before_to, after_to, lambda, empty)
+                        .map_err(|e| LutFileError::Meta(e.to_string()))?;
+                    Ok(lut.with_paths(paths)?)
+                }
                 Some(((before_to, after_to), sections)) => {
-                    let per_row = Paths::entries_per_row(before_to, after_to);
-                    let starts = Paths::segments(before_to, after_to);
-                    let mut next = starts.iter();
-                    let data = read_sections(bytes, &sections, (rows, per_row), canonical, |_| {
-                        next.next().expect("one per section").0
-                    })?;
-                    let paths = Paths::from_fixed(before_to, after_to, lambda, rows, data)
+                    let sets = source.segments(sections[0].at, rows, &lens(&sections), canonical)?;
+                    let paths = Paths::from_segments(before_to, after_to, lambda, sets)
                         .map_err(|e| LutFileError::Meta(e.to_string()))?;
                     Ok(lut.with_paths(paths)?)
                 }
@@ -418,63 +429,7 @@ fn decode_checked(
     Ok(OffsetLut::from_fixed(library, design, data, meta)?)
 }
 
-/// The entries of `sections` (one segment per row each), placed in rows of `per_row` entries
-/// at `first(section)`; every index checked (and the segments' distinctness if `canonical`
-/// says so).
-fn read_sections(
-    bytes: &[u8],
-    sections: &[Section],
-    (rows, per_row): (usize, usize),
-    canonical: Canonical,
-    mut first: impl FnMut(&Section) -> usize,
-) -> Result<Vec<[i8; 2]>, LutFileError> {
-    let mut data = vec![[0i8; 2]; rows * per_row];
-    for section in sections {
-        let &Section { column, distinct, index } = section;
-        let width = index_width(distinct);
-        let segments_at = index + width * rows;
-        let stored: Vec<&[u8]> =
-            bytes[segments_at..segments_at + 2 * column * distinct].chunks_exact(2 * column).collect();
-        let index: Vec<usize> = bytes[index..segments_at]
-            .chunks_exact(width)
-            .map(|b| match *b {
-                [lo, hi] => usize::from(u16::from_le_bytes([lo, hi])),
-                _ => u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize,
-            })
-            .collect();
-        check_index(
-            &index,
-            &stored,
-            ["segment index", "distinct segments (unused)", "distinct segment (repeated)"],
-            canonical,
-        )?;
-        // Each row's segment decoded straight from the file's bytes.
-        let first = first(section);
-        for (row, &i) in data.chunks_exact_mut(per_row).zip(&index) {
-            for (to, from) in row[first..first + column].iter_mut().zip(stored[i].chunks_exact(2)) {
-                *to = [from[0] as i8, from[1] as i8];
-            }
-        }
-    }
-    Ok(data)
-}
-
-/// `items` as an index per item into the distinct ones, numbered in order of first use.
-fn first_use_index<'a>(items: impl Iterator<Item = &'a [[i8; 2]]>) -> (Vec<u32>, Vec<&'a [[i8; 2]]>) {
-    let mut seen: HashMap<&[[i8; 2]], u32> = HashMap::new();
-    let mut distinct = Vec::new();
-    let index = items
-        .map(|item| {
-            *seen.entry(item).or_insert_with(|| {
-                distinct.push(item);
-                distinct.len() as u32 - 1
-            })
-        })
-        .collect();
-    (index, distinct)
-}
-
-/// Refuses an index that [`first_use_index`] would not have written: an index out of range,
+/// Refuses an index that [`Segments::from_rows`] would not have written: an index out of range,
 /// distinct content not numbered in order of first use, or two distinct items alike.
 /// `fields` names, for the error, the index, an unused item and a repeated one.
 fn check_index(

@@ -116,16 +116,6 @@ impl KeyDesign {
         }
     }
 
-    /// How many consecutive rows hold one parent's children (the siblings an emitting tile's
-    /// children read together): λ for [`KeyDesign::Position`], whose rows g·λ + j are the
-    /// children j of a parent of shape g; 1 for the others, whose siblings' rows lie apart.
-    pub fn sibling_rows(self, lambda: usize) -> usize {
-        match self {
-            KeyDesign::Position => lambda,
-            KeyDesign::Shape | KeyDesign::ShapeRank => 1,
-        }
-    }
-
     /// The row of child `rank` of a parent keyed `parent` (the key that child has when it is a
     /// parent itself): what column λ of `parent` derives from.
     pub fn child_row(self, library: &RuleLibrary, parent: ParentKey, rank: usize) -> usize {

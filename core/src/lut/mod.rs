@@ -4,6 +4,7 @@
 //! - [`key`]: key designs, what selects a table row.
 //! - [`table`]: [`OffsetLut`], the in-memory table (an [`crate::sampling::OffsetTable`]).
 //! - [`file`](mod@file): the versioned, checksummed table file.
+//! - [`segments`]: the file's sections (distinct segments and a row index), read in place.
 //! - [`window`]: patches of the tiling the bake optimizes.
 //! - [`bake`](mod@bake): the tied-parameter optimization that fills a table.
 //! - [`paths`]: before/after sets, where a parent's children sit between two columns.
@@ -25,6 +26,7 @@ pub mod noise_start;
 pub mod path_bake;
 pub mod paths;
 pub mod peaks;
+pub mod segments;
 pub mod shipped;
 pub mod sweep;
 pub mod table;

@@ -23,22 +23,22 @@
 //! are fixed point as the columns' ([`super::table`]): B_{c+1} in q_c from column c's start
 //! (the parent's centroid for c = 1), A_{c+1} in q_{c+1} from the child's centroid.
 
+use super::segments::Segments;
 use super::table::{quantum, to_fixed};
 use crate::DVec2;
 use crate::tiling::RuleLibrary;
 
-/// The path sets of every row.
+/// The path sets of every row, one [`Segments`] set per B_c and A_c in file order
+/// ([`Paths::segments`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Paths {
     before_to: usize,
     after_to: usize,
-    /// Entries per row.
-    per_row: usize,
-    /// Per upper column c + 1 (index c + 1, 0 … `after_to`): where B_{c+1} starts in a row
-    /// (A_{c+1} follows it, or starts there without B).
-    starts: Vec<usize>,
-    /// rows × `per_row` fixed-point entries, row-major.
-    data: Vec<[i8; 2]>,
+    /// Per upper column c (index c, 0 … `after_to`): the set of B_c and of A_c
+    /// (`usize::MAX` where there is none).
+    before_set: Vec<usize>,
+    after_set: Vec<usize>,
+    segments: Segments,
 }
 
 /// Why path sets cannot be built.
@@ -120,16 +120,37 @@ impl Paths {
         if data.len() != rows * per_row {
             return Err(PathsError::Length { got: data.len(), expected: rows * per_row });
         }
-        // Each interval's first segment (B_c, or A_c where it has no B).
-        let mut segments = Paths::segments(before_to, after_to).into_iter();
-        let mut starts = vec![0; after_to + 1];
-        for (c, start) in starts.iter_mut().enumerate().skip(2) {
-            *start = segments.next().expect("one segment per set").0;
-            if c <= before_to {
-                segments.next();
-            }
+        let segments = Segments::from_rows(&data, rows, per_row, &Paths::segments(before_to, after_to));
+        Paths::from_segments(before_to, after_to, lambda, segments)
+    }
+
+    /// The sets stored in `segments`, one set per B_c and A_c in [`Paths::segments`]' order.
+    /// Errors: bounds out of range, or another number of sets or segment lengths.
+    pub fn from_segments(
+        before_to: usize,
+        after_to: usize,
+        lambda: usize,
+        segments: Segments,
+    ) -> Result<Paths, PathsError> {
+        Paths::check_bounds(before_to, after_to, lambda)?;
+        let lens = Paths::segments(before_to, after_to);
+        let expected = lens.iter().map(|&(_, len)| len).sum::<usize>() * segments.rows();
+        let got = (0..segments.sets()).map(|s| segments.len(s)).sum::<usize>() * segments.rows();
+        if segments.sets() != lens.len() || (0..lens.len()).any(|s| segments.len(s) != lens[s].1) {
+            return Err(PathsError::Length { got, expected });
         }
-        Ok(Paths { before_to, after_to, per_row, starts, data })
+        let (mut before_set, mut after_set) =
+            (vec![usize::MAX; after_to + 1], vec![usize::MAX; after_to + 1]);
+        let mut set = 0;
+        for c in 2..=after_to {
+            if c <= before_to {
+                before_set[c] = set;
+                set += 1;
+            }
+            after_set[c] = set;
+            set += 1;
+        }
+        Ok(Paths { before_to, after_to, before_set, after_set, segments })
     }
 
     /// The sets from offsets in child-level lattice units: `before[c]` (rows × (c − 1), for
@@ -184,12 +205,26 @@ impl Paths {
 
     /// Entries per row.
     pub fn per_row(&self) -> usize {
-        self.per_row
+        Paths::entries_per_row(self.before_to, self.after_to)
     }
 
-    /// The fixed-point entries, row-major.
-    pub fn fixed(&self) -> &[[i8; 2]] {
-        &self.data
+    /// Rows.
+    pub fn rows(&self) -> usize {
+        self.segments.rows()
+    }
+
+    /// The stored sets ([`Segments`]), one per B_c and A_c in [`Paths::segments`]' order.
+    pub fn stored(&self) -> &Segments {
+        &self.segments
+    }
+
+    /// The fixed-point entries, row-major (rows × [`Paths::per_row`]).
+    pub fn fixed(&self) -> Vec<[i8; 2]> {
+        let mut out = Vec::with_capacity(self.rows() * self.per_row());
+        for row in 0..self.rows() {
+            (0..self.segments.sets()).for_each(|s| out.extend_from_slice(self.segments.segment(s, row)));
+        }
+        out
     }
 
     /// Whether upper column `c` has a before set.
@@ -207,27 +242,24 @@ impl Paths {
     /// B_c of `row` (c − 1 entries, q_{c−1} steps from column c − 1's start).
     #[inline(always)]
     pub(super) fn before_run(&self, row: usize, c: usize) -> &[[i8; 2]] {
-        let at = row * self.per_row + self.starts[c];
-        &self.data[at..at + c - 1]
+        self.segments.segment(self.before_set[c], row)
     }
 
     /// A_c of `row` (c entries, q_c steps from the child's centroid).
     #[inline(always)]
     pub(super) fn after_run(&self, row: usize, c: usize) -> &[[i8; 2]] {
-        let at = row * self.per_row + self.starts[c] + if c <= self.before_to { c - 1 } else { 0 };
-        &self.data[at..at + c]
+        self.segments.segment(self.after_set[c], row)
     }
 
     /// Rank `rank` (< c − 1) of B_c of `row` in `quantum` (q_{c−1}) steps, before the start.
     #[inline(always)]
     pub(super) fn before(&self, row: usize, c: usize, rank: usize) -> [i8; 2] {
-        self.data[row * self.per_row + self.starts[c] + rank]
+        self.before_run(row, c)[rank]
     }
 
     /// Rank `rank` (< c) of A_c of `row`, q_c steps from the child's centroid.
     #[inline(always)]
     pub(super) fn after(&self, row: usize, c: usize, rank: usize) -> [i8; 2] {
-        let b = if c <= self.before_to { c - 1 } else { 0 };
-        self.data[row * self.per_row + self.starts[c] + b + rank]
+        self.after_run(row, c)[rank]
     }
 }

@@ -139,7 +139,8 @@ mod tests {
         let mut damaged = bytes("step").unwrap().to_vec();
         let middle = damaged.len() / 2;
         damaged[middle] ^= 0x10;
-        assert!(decode_embedded(default, &damaged).is_err());
-        assert!(crate::lut::file::decode(default, &damaged).is_err());
+        let damaged: &'static [u8] = Vec::leak(damaged);
+        assert!(decode_embedded(default, damaged).is_err());
+        assert!(crate::lut::file::decode(default, damaged).is_err());
     }
 }

@@ -1,23 +1,23 @@
-//! The in-memory offset table: fixed-point offsets per row, rank-range column and rank. Rows
-//! are grouped as the key design groups siblings (with [`KeyDesign::Position`] the λ children
-//! of one parent have the λ consecutive rows of their grandparent's shape), and within a group
-//! the layout is column, then row, then rank: the siblings of one emitting tile, which read
-//! columns ⌊ρ⌋ and ⌊ρ⌋ + 1 of their rows at nearly the same ρ, read two runs of adjacent
-//! bytes instead of a few bytes from each of λ rows 1 332 bytes apart. Files store rows
-//! whole (row, then column, then rank; [`OffsetLut::fixed`]).
+//! The in-memory offset table: fixed-point offsets per row, rank-range column and rank,
+//! stored as a table file stores them ([`super::segments`]: per column, each row's segment
+//! of distinct segments through a row index), so a shipped table is read in place from the
+//! embedded file and loading it is a checksum and an index check, not a rearrangement.
+//! Within a column the segments of consecutive rows lie side by side (first use follows the
+//! rows), so the siblings of one emitting tile, which read columns ⌊ρ⌋ and ⌊ρ⌋ + 1 of
+//! consecutive rows (key design [`KeyDesign::Position`]), read nearby bytes.
 //!
-//! Measured (`trihex bench --lut blue --reps 15 --sizes 1e6 --no-sparse`, builds alternating,
-//! parent-mean throughput with `blue` over without, one thread): rows whole (with the
-//! row-touch hints this layout replaced) 0.60–0.84 on camera and 0.74–0.82 on the uniform
-//! square over 14 runs; grouped 0.76–0.87 and 0.84–0.89 over 10 (one more at 1.16).
+//! Column λ is derived, per parent shape, from the children's column 1; the parent's anchor
+//! (column 1's start) per row. Units: entries are i8 pairs in q_r steps ([`quantum`]),
+//! lookups return child-level lattice units.
 
 use super::key::KeyDesign;
 use super::paths::Paths;
+use super::segments::Segments;
 use crate::DVec2;
 use crate::sampling::{
     CentroidOffsets, OffsetTable, ParentKey, Transition, between_columns, complex_mul, lerp,
 };
-use crate::tiling::{RuleLibrary, ShapeBounds};
+use crate::tiling::{RuleLibrary, ShapeBounds, ShapeId};
 
 /// Fixed-point steps per mean spacing of a column's points: a stored offset is an i8 pair
 /// in units of q_r = spacing_r/128 (spacing_r = √(λ·m·(√3/2)/r) child-level lattice units, the
@@ -94,6 +94,12 @@ pub enum TableError {
         /// Entries needed.
         expected: usize,
     },
+    /// A stored step outside ±127 (the fixed-point range).
+    #[error("offset table holds the step {step}, outside the stored range ±127 (damaged table)")]
+    Step {
+        /// The step.
+        step: i16,
+    },
     /// An offset is not finite or does not fit the fixed-point range.
     #[error("offset ({x}, {y}) at entry {index} is not finite or farther than one spacing from its start")]
     OutOfRange {
@@ -114,17 +120,17 @@ pub enum TableError {
 pub struct OffsetLut {
     design: KeyDesign,
     lambda: usize,
-    /// Consecutive rows whose columns are stored side by side ([`OffsetLut::start`]): the
-    /// design's [`KeyDesign::sibling_rows`].
-    group: usize,
-    /// rows × [`entries_per_row`] fixed-point offsets (x, y) from the start, in q_r, in the
-    /// grouped layout of the [module docs](self).
-    data: Vec<[i8; 2]>,
+    rows: usize,
+    /// Columns 1 … λ − 1: set c − 1 holds column c, a segment of c fixed-point offsets
+    /// (x, y) per row from the start, in q_c.
+    columns: Segments,
     /// Per column 0 … λ − 1: q_r (index 0 unused).
     quantum: Vec<f64>,
     /// Per row: the start of column 1 (the parent's centroid relative to its rank-0 child's).
     anchor: Vec<DVec2>,
-    /// rows × λ: column λ, child-level lattice units.
+    /// Per row: the index of the parent's shape, which alone fixes column λ.
+    row_shape: Vec<u32>,
+    /// shapes × λ: column λ of a parent of each shape, child-level lattice units.
     last: Vec<DVec2>,
     max_offset: f64,
     /// The before/after path sets ([`super::paths`]), if baked.
@@ -147,48 +153,69 @@ impl OffsetLut {
         if data.len() != rows * per_row {
             return Err(TableError::Length { got: data.len(), expected: rows * per_row });
         }
+        let sets: Vec<(usize, usize)> = (1..lambda).map(|c| (entry(c, 0), c)).collect();
+        OffsetLut::from_columns(library, design, Segments::from_rows(&data, rows, per_row, &sets), meta)
+    }
+
+    /// The table of `library` whose columns 1 … λ − 1 are the sets of `columns` (set c − 1:
+    /// segments of c entries, one per row of `design`). Errors: another shape of storage.
+    pub fn from_columns(
+        library: &RuleLibrary,
+        design: KeyDesign,
+        columns: Segments,
+        meta: LutMeta,
+    ) -> Result<OffsetLut, TableError> {
+        let lambda = library.subdivision().lambda() as usize;
+        let rows = design.rows(library.rules().len(), lambda);
+        let expected = rows * entries_per_row(lambda);
+        if columns.rows() != rows
+            || columns.sets() != lambda - 1
+            || (0..lambda - 1).any(|s| columns.len(s) != s + 1)
+        {
+            let got = (0..columns.sets()).map(|s| columns.len(s)).sum::<usize>() * columns.rows();
+            return Err(TableError::Length { got, expected });
+        }
         let quantum = (0..lambda).map(|c| if c == 0 { 0.0 } else { quantum(library, c) }).collect();
-        let anchor = column1_starts(library, design);
-        let group = design.sibling_rows(lambda);
+        let parents = design.parents(library);
+        let anchor = column1_starts_of(library, &parents);
+        let row_shape = parents.iter().map(|p| p.shape.index() as u32).collect();
         let mut lut = OffsetLut {
             design,
             lambda,
-            group,
-            data: Vec::new(),
+            rows,
+            columns,
             quantum,
             anchor,
+            row_shape,
             last: Vec::new(),
             max_offset: 0.0,
             paths: None,
             name: if meta.target.is_empty() { design.name().to_string() } else { meta.target.clone() },
             meta,
         };
-        lut.data = vec![[0; 2]; data.len()];
-        // The largest offset, read from the row-major input as it is rearranged (the
-        // operations of `Run::offset`, so the same bits), as the largest squared length (a
-        // square root is monotone, so its root is the largest length; one root, not one per
-        // entry in a serial chain).
-        // Column 1 per entry (its anchors differ by row), the others through their largest
-        // integer norms ([`LargestEntries`]).
-        let mut max: f64 = 0.0;
-        let mut largest = vec![LargestEntries::default(); lambda];
-        for (row, fixed) in data.chunks_exact(per_row).enumerate() {
-            for column in 1..lambda {
-                let (to, from) = (lut.start(row, column), entry(column, 0));
-                let run = &fixed[from..from + column];
-                lut.data[to..to + column].copy_from_slice(run);
-                if column == 1 {
-                    max = max.max(lut.entry(row, 1, 0).length_squared());
-                } else {
-                    run.iter().for_each(|&v| largest[column].add(v));
-                }
-            }
-        }
-        for (column, l) in largest.iter().enumerate().skip(2) {
-            max = max.max(l.max_squared(lut.quantum[column]));
+        // The largest offset as the largest squared length (a square root is monotone, so
+        // its root is the largest length; one root, not one per entry in a serial chain):
+        // column 1 per row (its anchors differ by row), the others through the largest
+        // integer norms of their distinct segments ([`LargestEntries`]), the operations of
+        // `Run::offset`, so the same bits.
+        LargestEntries::of(lut.columns.distinct_entries(0))?; // Column 1's steps in range.
+        let mut max: f64 = (0..rows).map(|row| lut.entry(row, 1, 0).length_squared()).fold(0.0, f64::max);
+        for column in 2..lambda {
+            let largest = LargestEntries::of(lut.columns.distinct_entries(column - 1))?;
+            max = max.max(largest.max_squared(lut.quantum[column]));
         }
         lut.last = derive_last_column(library, &lut);
-        lut.max_offset = lut.last.iter().map(|v| v.length()).fold(max.sqrt(), f64::max);
+        // Column λ of the shapes some row reads.
+        let mut read = vec![false; library.rules().len()];
+        lut.row_shape.iter().for_each(|&s| read[s as usize] = true);
+        let last_max = lut
+            .last
+            .chunks_exact(lambda)
+            .zip(&read)
+            .filter(|(_, read)| **read)
+            .flat_map(|(last, _)| last.iter().map(|v| v.length()))
+            .fold(max.sqrt(), f64::max);
+        lut.max_offset = last_max;
         Ok(lut)
     }
 
@@ -227,28 +254,32 @@ impl OffsetLut {
     /// largest offset widened to theirs. Errors: `paths` has another row count.
     pub fn with_paths(mut self, paths: Paths) -> Result<OffsetLut, TableError> {
         let rows = self.rows();
-        if paths.fixed().len() != rows * paths.per_row() {
-            return Err(TableError::Length {
-                got: paths.fixed().len() / paths.per_row().max(1),
-                expected: rows,
-            });
+        if paths.rows() != rows {
+            return Err(TableError::Length { got: paths.rows(), expected: rows });
         }
-        // B_2 per entry (column 1's anchors), every other set through its largest integer
-        // norms ([`LargestEntries`]): the largest of `each_path_entry`'s squared lengths.
+        // B_2 per row (column 1's anchors), every other set through the largest integer
+        // norms of its distinct segments ([`LargestEntries`]): the largest of
+        // `each_path_entry`'s squared lengths.
         let mut max: f64 = 0.0;
-        let mut largest = vec![(LargestEntries::default(), LargestEntries::default()); paths.after_to() + 1];
-        for row in 0..rows {
-            for (c, (before, after)) in largest.iter_mut().enumerate().skip(2) {
-                if c == 2 && paths.has_before(2) {
-                    max = max.max(self.before_at(&paths, row, 2, 0).length_squared());
-                } else if paths.has_before(c) {
-                    paths.before_run(row, c).iter().for_each(|&v| before.add(v));
-                }
-                paths.after_run(row, c).iter().for_each(|&v| after.add(v));
-            }
+        if paths.has_before(2) {
+            max = (0..rows).map(|row| self.before_at(&paths, row, 2, 0).length_squared()).fold(max, f64::max);
         }
-        for (c, (before, after)) in largest.iter().enumerate().skip(2) {
-            max = max.max(before.max_squared(self.quantum[c - 1])).max(after.max_squared(self.quantum[c]));
+        let stored = paths.stored();
+        let mut set = 0;
+        for c in 2..=paths.after_to() {
+            let measure = |set: usize, quantum: f64| {
+                LargestEntries::of(stored.distinct_entries(set)).map(|l| l.max_squared(quantum))
+            };
+            if paths.has_before(c) {
+                // B_2 (per row above) only has its steps' range checked.
+                let step = measure(set, self.quantum[c - 1])?;
+                if c > 2 {
+                    max = max.max(step);
+                }
+                set += 1;
+            }
+            max = max.max(measure(set, self.quantum[c])?);
+            set += 1;
         }
         self.paths = Some(paths);
         self.max_offset = self.max_offset.max(max.sqrt());
@@ -312,9 +343,9 @@ impl OffsetLut {
     #[inline(always)]
     fn entry(&self, row: usize, column: usize, rank: usize) -> DVec2 {
         if column >= self.lambda {
-            return self.last[row * self.lambda + rank];
+            return self.last[self.row_shape[row] as usize * self.lambda + rank];
         }
-        let a = from_fixed(self.data[self.start(row, column) + rank], self.quantum[column]);
+        let a = from_fixed(self.segment(row, column)[rank], self.quantum[column]);
         if column == 1 { a + self.anchor[row] } else { a }
     }
 
@@ -330,33 +361,35 @@ impl OffsetLut {
 
     /// Number of rows.
     pub fn rows(&self) -> usize {
-        self.data.len() / entries_per_row(self.lambda)
+        self.rows
     }
 
     /// The stored fixed-point offsets, row-major (rows × [`entries_per_row`], the order
     /// [`OffsetLut::from_fixed`] takes and files store).
     pub fn fixed(&self) -> Vec<[i8; 2]> {
-        let mut out = Vec::with_capacity(self.data.len());
+        let mut out = Vec::with_capacity(self.rows * entries_per_row(self.lambda));
         for row in 0..self.rows() {
             for column in 1..self.lambda {
-                let start = self.start(row, column);
-                out.extend_from_slice(&self.data[start..start + column]);
+                out.extend_from_slice(self.segment(row, column));
             }
         }
         out
     }
 
-    /// Where column `column` (1 … λ − 1) of `row` starts in the grouped layout: its ranks
-    /// 0 … column − 1 follow.
+    /// The stored columns ([`Segments`]: set c − 1 is column c).
+    pub fn columns(&self) -> &Segments {
+        &self.columns
+    }
+
+    /// Column `column`'s (1 … λ − 1) entries of `row`: ranks 0 … column − 1.
     #[inline(always)]
-    pub(crate) fn start(&self, row: usize, column: usize) -> usize {
-        let (g, member) = (row / self.group, row % self.group);
-        (g * entries_per_row(self.lambda) + entry(column, 0)) * self.group + member * column
+    fn segment(&self, row: usize, column: usize) -> &[[i8; 2]] {
+        self.columns.segment(column - 1, row)
     }
 
     /// The stored offsets in child-level lattice units, row-major (columns 1 … λ − 1).
     pub fn offsets(&self) -> Vec<DVec2> {
-        let mut out = Vec::with_capacity(self.data.len());
+        let mut out = Vec::with_capacity(self.rows * entries_per_row(self.lambda));
         for row in 0..self.rows() {
             for column in 1..self.lambda {
                 for rank in 0..column {
@@ -372,10 +405,10 @@ impl OffsetLut {
         &self.meta
     }
 
-    /// Bytes the offsets take in memory, every row stored (a file stores each row's
-    /// distinct column segments once, see [`super::file`]).
+    /// Bytes the columns take (each column's distinct segments and its row index, as a file
+    /// stores them; see [`super::segments`]), path sets excluded.
     pub fn stored_bytes(&self) -> usize {
-        self.data.len() * 2
+        self.columns.stored_bytes()
     }
 
     /// The offset of `row`, column 1 … λ (λ derived), `rank` < column.
@@ -430,11 +463,11 @@ impl OffsetLut {
     /// what a child at its own column reads.
     #[inline(always)]
     fn stored_between(&self, row: usize, lo: usize, rank: usize, frac: f64) -> DVec2 {
-        let b = from_fixed(self.data[self.start(row, lo + 1) + rank], self.quantum[lo + 1]);
+        let b = from_fixed(self.segment(row, lo + 1)[rank], self.quantum[lo + 1]);
         if rank == lo {
             return b;
         }
-        let a = from_fixed(self.data[self.start(row, lo) + rank], self.quantum[lo]);
+        let a = from_fixed(self.segment(row, lo)[rank], self.quantum[lo]);
         lerp(if lo == 1 { a + self.anchor[row] } else { a }, b, frac)
     }
 
@@ -442,11 +475,10 @@ impl OffsetLut {
     /// where [`OffsetLut::reads_stored`] holds.
     #[inline(always)]
     fn stored_pair(&self, row: usize, lo: usize) -> StoredPair<'_> {
-        let (a, b) = (self.start(row, lo), self.start(row, lo + 1));
         StoredPair {
             lo,
-            a: &self.data[a..a + lo],
-            b: &self.data[b..b + lo + 1],
+            a: self.segment(row, lo),
+            b: self.segment(row, lo + 1),
             qa: self.quantum[lo],
             qb: self.quantum[lo + 1],
             anchor: (lo == 1).then(|| self.anchor[row]),
@@ -457,12 +489,11 @@ impl OffsetLut {
     #[inline(always)]
     fn run(&self, row: usize, column: usize) -> Run<'_> {
         let entries = if column >= self.lambda {
-            let start = row * self.lambda;
+            let start = self.row_shape[row] as usize * self.lambda;
             Entries::Derived(&self.last[start..start + self.lambda])
         } else {
-            let start = self.start(row, column);
             Entries::Stored {
-                fixed: &self.data[start..start + column],
+                fixed: self.segment(row, column),
                 quantum: self.quantum[column],
                 anchor: (column == 1).then(|| self.anchor[row]),
             }
@@ -530,7 +561,7 @@ impl OffsetTable for OffsetLut {
             }
             if j < lo && frac == 0.0 && lo < self.lambda {
                 // A whole stored column: its own entry (`Run::offset`'s operations).
-                let a = from_fixed(self.data[self.start(row, lo) + j], self.quantum[lo]);
+                let a = from_fixed(self.segment(row, lo)[j], self.quantum[lo]);
                 *o = if lo == 1 { a + self.anchor[row] } else { a };
                 continue;
             }
@@ -612,8 +643,13 @@ impl OffsetTable for OffsetLut {
 /// to its rank-0 child's, the [`CentroidOffsets`] anchor), child-level lattice units. Every
 /// other entry starts at zero (the child's centroid).
 pub fn column1_starts(library: &RuleLibrary, design: KeyDesign) -> Vec<DVec2> {
+    column1_starts_of(library, &design.parents(library))
+}
+
+/// [`column1_starts`] of the rows' representative parents `parents`.
+fn column1_starts_of(library: &RuleLibrary, parents: &[ParentKey]) -> Vec<DVec2> {
     let centroid = CentroidOffsets::new(library);
-    design.parents(library).into_iter().map(|p| centroid.offset(p, 1, 0)).collect()
+    parents.iter().map(|&p| centroid.offset(p, 1, 0)).collect()
 }
 
 /// A stored fixed-point entry in lattice units of its column's `quantum` (no anchor).
@@ -631,28 +667,55 @@ pub(super) fn to_fixed(steps: DVec2) -> Option<[i8; 2]> {
     Some([q(steps.x)?, q(steps.y)?])
 }
 
-/// The fixed-point entries of the largest integer norm x² + y² among those added: enough to
+/// The fixed-point entries of the largest integer norm x² + y² among some: enough to
 /// find the largest `from_fixed(v, q).length_squared()` over all of them, the same bits, at a
 /// fraction of the cost. Its rounding (a few ulps) cannot reorder entries of different
 /// integer norms, whose relative gap is at least 1/(2·128²); entries of the same norm are all
 /// kept and measured.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 struct LargestEntries {
-    norm: i32,
     entries: Vec<[i8; 2]>,
 }
 
 impl LargestEntries {
-    #[inline]
-    fn add(&mut self, v: [i8; 2]) {
-        let norm = i32::from(v[0]).pow(2) + i32::from(v[1]).pow(2);
-        if norm > self.norm {
-            self.norm = norm;
-            self.entries.clear();
+    /// Those of `entries`: the largest norm in one pass over blocks of 32 entries (which
+    /// vectorizes), then the entries of that norm from the blocks that hold one. Errors: a
+    /// step below −127 (outside the stored range; only a damaged table has one).
+    fn of(entries: &[[i8; 2]]) -> Result<LargestEntries, TableError> {
+        const BLOCK: usize = 32;
+        /// x² + y² ≤ 2·127² = 32 258 fits an i16 for stored steps (|x|, |y| ≤ 127), which
+        /// SSE2 multiplies eight at a time; only (−128, −128) would wrap, and is refused.
+        #[inline(always)]
+        fn norm(v: [i8; 2]) -> i16 {
+            let (x, y) = (i16::from(v[0]), i16::from(v[1]));
+            x.wrapping_mul(x).wrapping_add(y.wrapping_mul(y))
         }
-        if norm == self.norm && !self.entries.contains(&v) {
-            self.entries.push(v);
+        let (blocks, rest) = entries.as_chunks::<BLOCK>();
+        let (mut best, mut low) = ([0i16; BLOCK], [0i16; BLOCK]);
+        for block in blocks {
+            for ((b, l), &v) in best.iter_mut().zip(&mut low).zip(block) {
+                *b = (*b).max(norm(v));
+                *l = (*l).min(i16::from(v[0]).min(i16::from(v[1])));
+            }
         }
+        let lowest = low.into_iter().chain(rest.iter().map(|v| i16::from(v[0].min(v[1])))).min().unwrap_or(0);
+        if lowest < -(MAX_STEPS as i16) {
+            return Err(TableError::Step { step: lowest });
+        }
+        let largest = best.into_iter().chain(rest.iter().map(|&v| norm(v))).max().unwrap_or(0);
+        let mut out = LargestEntries { entries: Vec::new() };
+        let mut take = |v: &[i8; 2]| {
+            if norm(*v) == largest && !out.entries.contains(v) {
+                out.entries.push(*v);
+            }
+        };
+        for block in blocks {
+            if block.iter().fold(false, |any, &v| any | (norm(v) == largest)) {
+                block.iter().for_each(&mut take);
+            }
+        }
+        rest.iter().for_each(take);
+        Ok(out)
     }
 
     /// The largest squared length of the entries at `quantum` (0 for none).
@@ -723,17 +786,20 @@ impl StoredPair<'_> {
     }
 }
 
-/// Column λ of every row: child j of a parent sits where that child's own column-1 sample
+/// Column λ of a parent of every shape (shapes × λ): child j sits where that child's own column-1 sample
 /// (its rank-0 child) sits, expressed relative to the child's centroid in child-level units.
 fn derive_last_column(library: &RuleLibrary, lut: &OffsetLut) -> Vec<DVec2> {
     let bounds = ShapeBounds::new(library);
     let lambda = lut.lambda;
     let alpha = library.subdivision().alpha().center();
     let inv_alpha = DVec2::new(alpha.x, -alpha.y) / alpha.length_squared();
-    let mut last = Vec::with_capacity(lut.rows() * lambda);
-    for parent in lut.design.parents(library) {
+    let shapes = library.rules().len();
+    let mut last = Vec::with_capacity(shapes * lambda);
+    for shape in (0..shapes).map(ShapeId::from_index_unchecked) {
+        // Column λ depends on the parent's shape alone (its children's rows are keyed by it).
+        let parent = ParentKey { shape, rank: 0, parent_shape: shape };
         for rank in 0..lambda {
-            let child = library.rule(parent.shape).children()[rank].shape;
+            let child = library.rule(shape).children()[rank].shape;
             let first = library.rule(child).children()[0];
             let col1 = lut.row_offset(lut.design.child_row(library, parent, rank), 1, 0);
             // Grandchild-level units, relative to α·(child's reference hex).

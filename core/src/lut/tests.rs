@@ -585,33 +585,35 @@ fn every_entry_is_read_at_its_row_column_and_rank() {
     }
 }
 
-/// With the position key the λ children of one parent (rows g·λ + j, j = 0 … λ − 1) store
-/// each column's runs one after another, so siblings at one column read adjacent bytes and
-/// the groups tile the table; the other designs keep each row whole (control: there
-/// consecutive rows' runs of a column are a whole row apart).
+/// Each column stores one segment per distinct row content, in order of first use, so rows
+/// with their own content have their column's segments side by side (siblings at one column
+/// read adjacent bytes), and rows that repeat an earlier row's content share its segment
+/// (control: the repeated rows read the same bytes, not the next ones).
 #[test]
-fn siblings_read_adjacent_runs_of_a_column_with_the_position_key() {
+fn consecutive_rows_read_adjacent_segments_of_a_column() {
     let lambda = lib().subdivision().lambda() as usize;
     let per_row = table::entries_per_row(lambda);
     for design in KeyDesign::ALL {
         let rows = design.rows(lib().rules().len(), lambda);
-        let lut = OffsetLut::from_fixed(lib(), design, vec![[0; 2]; rows * per_row], tiny_meta()).unwrap();
-        let mut covered = vec![false; rows * per_row];
-        for row in 0..rows {
-            for column in 1..lambda {
-                let start = lut.start(row, column);
-                for c in &mut covered[start..start + column] {
-                    assert!(!*c, "{design:?}: row {row} column {column} overlaps another run");
-                    *c = true;
-                }
-                if row + 1 < rows && (row + 1) % lambda != 0 {
-                    let next = lut.start(row + 1, column);
-                    let gap = if design == KeyDesign::Position { column } else { per_row };
-                    assert_eq!(next, start + gap, "{design:?}: rows {row}, {} at column {column}", row + 1);
-                }
+        // Rows 0 … rows − 2 distinct (entry values from the row), the last a copy of row 0.
+        let mut data: Vec<[i8; 2]> = (0..rows * per_row)
+            .map(|i| [(((i / per_row) % 240) as i32 - 120) as i8, ((i / per_row) / 240) as i8])
+            .collect();
+        data.copy_within(0..per_row, (rows - 1) * per_row);
+        let lut = OffsetLut::from_fixed(lib(), design, data.clone(), tiny_meta()).unwrap();
+        assert_eq!(lut.fixed(), data, "{design:?}");
+        let address = |row: usize, column: usize| lut.columns().segment(column - 1, row).as_ptr() as usize;
+        for column in 1..lambda {
+            for row in 0..rows - 2 {
+                assert_eq!(
+                    address(row + 1, column),
+                    address(row, column) + 2 * column,
+                    "{design:?} row {row}"
+                );
             }
+            assert_eq!(address(rows - 1, column), address(0, column), "{design:?}: the repeated row");
+            assert_eq!(lut.columns().distinct(column - 1), rows - 1, "{design:?}");
         }
-        assert!(covered.iter().all(|&c| c), "{design:?}: every entry has a place");
     }
 }
 
@@ -760,11 +762,12 @@ fn a_damaged_segment_index_is_refused_even_with_a_valid_checksum() {
     reseal(&mut alike);
     refuse(&alike, "repeated distinct segment");
     // The embedded tables' decoding leaves the canonical form to the tests: it takes the
-    // repeated segment (a sound table) but none of the unsound indexes.
-    assert!(crate::lut::file::decode_embedded(lib(), &alike).is_ok());
-    for bad in [set_index(7, 9), set_index(1, 2)] {
-        assert!(crate::lut::file::decode_embedded(lib(), &bad).is_err());
-    }
+    // repeated segment and the index out of first-use order (sound tables: every lookup in
+    // bounds) but not the index out of range.
+    let embedded = |bytes: Vec<u8>| crate::lut::file::decode_embedded(lib(), Vec::leak(bytes));
+    assert!(embedded(alike).is_ok());
+    assert!(embedded(set_index(1, 2)).is_ok());
+    assert!(embedded(set_index(7, 9)).is_err());
     // More distinct segments than rows, none, and one too many (the sections shift).
     for count in [0u32, lut.rows() as u32 + 1, 6] {
         let mut bad = bytes.clone();

@@ -323,35 +323,40 @@ impl Hextiling {
     /// The tiling of `mode` for subdivision `s`. Errors: [`TilingError::NoCandidates`] or
     /// a validation error (possible for n = 2 with words "11", see [`Hextiling::from_triplets`]).
     pub fn new(s: Subdivision, mode: ShuffleMode) -> Result<Self, TilingError> {
+        Hextiling::from_triplets(s, Hextiling::triplets_of(s, mode)?)
+    }
+
+    /// The triplets [`Hextiling::new`] builds the tiling of `mode` from (one per class), without
+    /// building it: what a tiling is compared by. Errors: [`TilingError::NoCandidates`], or a
+    /// pattern that needs another λ.
+    pub fn triplets_of(s: Subdivision, mode: ShuffleMode) -> Result<Vec<Triplet>, TilingError> {
         match mode {
-            ShuffleMode::Regular => Hextiling::regular(s),
+            ShuffleMode::Regular => Ok(vec![Triplet::trivial(s.n())?; s.class_count()]),
             ShuffleMode::Random { candidates, seed } => {
                 let pool = candidates.triplets(s.n())?;
                 if pool.is_empty() {
                     return Err(TilingError::NoCandidates { n: s.n(), candidates });
                 }
                 let mut rng = Pcg64Mcg::seed_from_u64(seed);
-                let triplets = (0..s.class_count())
+                Ok((0..s.class_count())
                     .map(|_| pool[((u128::from(rng.next_u64()) * pool.len() as u128) >> 64) as usize])
-                    .collect();
-                Hextiling::from_triplets(s, triplets)
+                    .collect())
             }
             ShuffleMode::Standard { .. } if s.n() == 2 => {
                 let half = Triplet::parse("10", "10", "10")?;
                 let trivial = Triplet::trivial(2)?;
-                let pattern = (0..s.class_count())
+                Ok((0..s.class_count())
                     .map(|c| if STANDARD_N2_CLASSES >> c & 1 == 1 { half } else { trivial })
-                    .collect();
-                Hextiling::from_triplets(s, pattern)
+                    .collect())
             }
             ShuffleMode::Standard { seed } => {
-                Hextiling::new(s, ShuffleMode::Random { candidates: TripletCandidates::All, seed })
+                Hextiling::triplets_of(s, ShuffleMode::Random { candidates: TripletCandidates::All, seed })
             }
             ShuffleMode::TalkFigure => {
                 if s.lambda() != 37 {
                     return Err(TilingError::PatternNeedsLambda { lambda: s.lambda(), needed: 37 });
                 }
-                Hextiling::from_triplets(s, talk_figure_triplets())
+                Ok(talk_figure_triplets())
             }
         }
     }
@@ -383,6 +388,24 @@ impl Hextiling {
         let tiling = Hextiling::build(s, triplets, Turn::Clockwise);
         tiling.validate()?;
         Ok(tiling)
+    }
+
+    /// [`Hextiling::from_triplets`] without the tiling's validation (the triplets' count, side
+    /// length and admissibility are still checked): for the rule libraries embedded in the
+    /// build, whose tilings the tests validate.
+    pub(crate) fn from_trusted_triplets(s: Subdivision, triplets: Vec<Triplet>) -> Result<Self, TilingError> {
+        if triplets.len() != s.class_count() {
+            return Err(TilingError::TripletCount { expected: s.class_count(), got: triplets.len() });
+        }
+        for (class, &t) in triplets.iter().enumerate() {
+            if t.n() != s.n() {
+                return Err(TilingError::WrongSideLength { expected: s.n(), triplet: t });
+            }
+            if !t.is_admissible() {
+                return Err(TilingError::NotAdmissible { class, triplet: t });
+            }
+        }
+        Ok(Hextiling::build(s, triplets, Turn::Clockwise))
     }
 
     /// Builds without any check (negative controls in tests go through this).

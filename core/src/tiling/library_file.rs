@@ -45,7 +45,8 @@
 //! library with [`RuleLibrary::from_rules`], which validates every rule. The encoding is
 //! canonical: whatever `decode` accepts, [`encode`] turns back into the same bytes. The files
 //! embedded in the build are decoded at start-up without the rules' validation (the checksum
-//! and every other check still run): the tests validate each of them in full.
+//! and every other check still run), and without the hextiling's: the tests validate each
+//! of them in full.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -177,7 +178,8 @@ impl Pattern {
     /// [`ShuffleMode::STANDARD_SEED`]), talk figure whose triplets equal its own.
     fn of(hextiles: &Hextiling) -> Pattern {
         let s = hextiles.subdivision();
-        let same = |mode| Hextiling::new(s, mode).is_ok_and(|h| h.triplets() == hextiles.triplets());
+        // Compared by triplets (a tiling is built from them alone), no tiling built.
+        let same = |mode| Hextiling::triplets_of(s, mode).is_ok_and(|t| t == hextiles.triplets());
         if same(ShuffleMode::Regular) {
             Pattern::Regular
         } else if same(ShuffleMode::STANDARD) {
@@ -374,7 +376,7 @@ pub fn decode(bytes: &[u8]) -> Result<RuleLibrary, LibraryFileError> {
     decode_checked(bytes, true)
 }
 
-/// [`decode`] with every check but the rules' validation ([`RuleLibrary::validate`], most of
+/// [`decode`] with every check but the rules' and the hextiling's validation ([`RuleLibrary::validate`], most of
 /// the decoding time): for the files embedded in this build ([`super::shipped`]), which the
 /// tests decode with [`decode`]; the checksum still refuses a damaged file.
 pub(crate) fn decode_embedded(bytes: &[u8]) -> Result<RuleLibrary, LibraryFileError> {
@@ -437,7 +439,12 @@ fn decode_checked(bytes: &[u8], validate: bool) -> Result<RuleLibrary, LibraryFi
         let [a, b, c] = [r.u16(), r.u16(), r.u16()].map(EdgeWord::from_bits);
         triplets.push(Triplet::new(s.n(), a, b, c).map_err(LibraryFileError::Hextiling)?);
     }
-    let hextiles = Hextiling::from_triplets(s, triplets).map_err(LibraryFileError::Hextiling)?;
+    let hextiles = if validate {
+        Hextiling::from_triplets(s, triplets)
+    } else {
+        Hextiling::from_trusted_triplets(s, triplets)
+    }
+    .map_err(LibraryFileError::Hextiling)?;
     let derived = Pattern::of(&hextiles);
     if derived != pattern {
         return Err(LibraryFileError::PatternMismatch {

@@ -155,8 +155,13 @@ pub fn shipped_library(key: LibraryKey) -> Option<Result<RuleLibrary, LibraryFil
 /// run on every shipped file) and checks that they hold the library of `key`.
 fn decode_for_key(key: LibraryKey, bytes: &[u8]) -> Result<RuleLibrary, LibraryFileError> {
     let lib = decode_embedded(bytes)?;
-    let hextiles = key.hextiling().map_err(LibraryFileError::Rules)?;
-    if *lib.params() != key.params() || *lib.hextiles() != hextiles {
+    // The hextiling compared by its triplets, which alone build it (no tiling built here).
+    let mode = if key.regular { ShuffleMode::Regular } else { ShuffleMode::STANDARD };
+    let same_tiling = key.subdivision().is_ok_and(|s| {
+        s == lib.subdivision()
+            && Hextiling::triplets_of(s, mode).is_ok_and(|t| lib.hextiles().triplets() == t.as_slice())
+    });
+    if *lib.params() != key.params() || !same_tiling {
         return Err(LibraryFileError::KeyMismatch { key: key.to_string() });
     }
     Ok(lib)
@@ -210,6 +215,7 @@ mod tests {
             let validated =
                 crate::tiling::library_file::decode(bytes).unwrap_or_else(|e| panic!("{key}: {e}"));
             assert_eq!(encode(&validated), bytes, "{key}: validated decoding");
+            assert!(*lib.hextiles() == key.hextiling().unwrap(), "{key}: the key's hextiling");
             assert_eq!(
                 lib.shapes().len(),
                 crate::tiling::FIXED_POLYHEX_COUNTS[key.polyhex as usize - 1] * key.lambda as usize
