@@ -24,18 +24,21 @@ pub fn check_point_count(flag: &str, count: usize) -> Result<()> {
 /// Writes `points` as an `x,y` point file: binary when the name ends in `.thp`, else CSV
 /// (atomically, through a temporary file).
 pub fn write_xy(path: &Path, points: &[DVec2]) -> Result<()> {
-    let rows: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
-    write_columns(path, &["x", "y"], &rows)
+    write_rows(path, &["x", "y"], points.len(), |i, row| row.copy_from_slice(&points[i].to_array()))
 }
 
-/// Writes a point file with the named columns (the first two `x`, `y`): binary when the
-/// name ends in `.thp`, else CSV (atomically, through a temporary file).
-pub fn write_columns<const C: usize>(path: &Path, columns: &[&str; C], rows: &[[f64; C]]) -> Result<()> {
-    let rows = rows.iter().map(|r| r.as_slice());
+/// Writes `count` points with the named columns, point `i`'s values from `fill(i, row)`:
+/// binary when the name ends in `.thp`, else CSV (atomically, through a temporary file).
+pub fn write_rows(
+    path: &Path,
+    columns: &[&str],
+    count: usize,
+    fill: impl Fn(usize, &mut [f64]) + Sync,
+) -> Result<()> {
     if path.extension().is_some_and(|e| e == "thp") {
-        write_points_binary(path, columns, rows)?;
+        write_points_binary(path, columns, count, fill)?;
     } else {
-        write_points_csv(path, columns, rows)?;
+        write_points_csv(path, columns, count, fill)?;
     }
     Ok(())
 }

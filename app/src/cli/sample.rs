@@ -13,7 +13,7 @@ use trihex::tiling::{Root, UniformPlan, sample_centroids_with, traverse::Rect};
 
 use super::density_args::{MappingArgs, load_image, procedural};
 use super::lut_args;
-use super::output::{check_point_count, write_columns, write_xy};
+use super::output::{check_point_count, write_rows, write_xy};
 use super::outputs::Outputs;
 use super::tiling_args::TilingArgs;
 
@@ -187,11 +187,17 @@ fn parse_window(v: &[f64]) -> Result<Rect> {
     Ok(Rect::square(DVec2::new(*x0, *y0), *w)?)
 }
 
-/// Writes adaptive samples: `x,y,radius,level,rank` (binary for `.thp`), atomically.
+/// Writes adaptive samples: `x,y,radius,level,rank` (binary for `.thp`), atomically,
+/// formatted straight from the samples.
 fn write_samples(path: &std::path::Path, samples: &[Sample]) -> Result<()> {
-    let rows: Vec<[f64; 5]> = samples
-        .iter()
-        .map(|s| [s.position.x, s.position.y, f64::from(s.radius), f64::from(s.level), f64::from(s.rank)])
-        .collect();
-    write_columns(path, &["x", "y", "radius", "level", "rank"], &rows)
+    write_rows(path, &["x", "y", "radius", "level", "rank"], samples.len(), |i, row| {
+        let s = &samples[i];
+        row.copy_from_slice(&[
+            s.position.x,
+            s.position.y,
+            f64::from(s.radius),
+            f64::from(s.level),
+            f64::from(s.rank),
+        ]);
+    })
 }

@@ -95,16 +95,49 @@ fn decode_luminance<R: BufRead + Seek>(
     if w == 0 || h == 0 {
         return Err(err(format!("image has no pixels ({w}×{h})")));
     }
-    let rgba = img.into_rgba16();
-    let values = rgba
-        .pixels()
-        .map(|px| {
-            let [r, g, b, a] = px.0.map(|c| f64::from(c) / 65535.0);
-            let y = a * luminance.of_rgb(r, g, b) + (1.0 - a);
-            y.clamp(0.0, 1.0) as f32
-        })
-        .collect();
-    Ok((w, h, values))
+    Ok((w, h, luminance_of(img, luminance)))
+}
+
+/// The luminance of one pixel of 16-bit RGBA, alpha composited over white.
+#[inline]
+fn pixel_luminance(px: [u16; 4], luminance: Luminance) -> f32 {
+    let [r, g, b, a] = px.map(|c| f64::from(c) / 65535.0);
+    let y = a * luminance.of_rgb(r, g, b) + (1.0 - a);
+    y.clamp(0.0, 1.0) as f32
+}
+
+/// Every pixel's [`pixel_luminance`], row-major. The 8-bit layouts are read as they are
+/// (each channel c as the 16-bit c·257 that [`DynamicImage::into_rgba16`] makes of it, so
+/// the same values; grey through a table of its 256 levels), in parallel rows; any other
+/// through `into_rgba16`.
+fn luminance_of(img: image::DynamicImage, luminance: Luminance) -> Vec<f32> {
+    use image::DynamicImage;
+    use rayon::prelude::*;
+    let wide = |c: u8| u16::from(c) * 257;
+    let map = |raw: &[u8], channels: usize, pixel: &(dyn Fn(&[u8]) -> f32 + Sync)| -> Vec<f32> {
+        let mut out = vec![0.0f32; raw.len() / channels];
+        out.par_chunks_mut(4096).zip(raw.par_chunks(4096 * channels)).for_each(|(out, raw)| {
+            out.iter_mut().zip(raw.chunks_exact(channels)).for_each(|(o, p)| *o = pixel(p))
+        });
+        out
+    };
+    match &img {
+        DynamicImage::ImageLuma8(grey) => {
+            let table: Vec<f32> =
+                (0..=255u8).map(|c| pixel_luminance([wide(c), wide(c), wide(c), 65535], luminance)).collect();
+            map(grey.as_raw(), 1, &|p| table[usize::from(p[0])])
+        }
+        DynamicImage::ImageLumaA8(grey) => map(grey.as_raw(), 2, &|p| {
+            pixel_luminance([wide(p[0]), wide(p[0]), wide(p[0]), wide(p[1])], luminance)
+        }),
+        DynamicImage::ImageRgb8(rgb) => {
+            map(rgb.as_raw(), 3, &|p| pixel_luminance([wide(p[0]), wide(p[1]), wide(p[2]), 65535], luminance))
+        }
+        DynamicImage::ImageRgba8(rgba) => map(rgba.as_raw(), 4, &|p| {
+            pixel_luminance([wide(p[0]), wide(p[1]), wide(p[2]), wide(p[3])], luminance)
+        }),
+        _ => img.into_rgba16().pixels().map(|px| pixel_luminance(px.0, luminance)).collect(),
+    }
 }
 
 /// Validates `mapping`, the error naming the image `source` and the parameter.
@@ -291,6 +324,47 @@ fn block_index(blocks_wide: usize, col: usize, up: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The 8-bit layouts read directly give the luminance of the generic 16-bit path, bit for
+    /// bit, for both luminance models (random pixels, alpha included); control: a pixel
+    /// changed changes the values.
+    #[test]
+    fn direct_8_bit_luminance_is_the_16_bit_path_s() {
+        use image::{DynamicImage, ImageBuffer};
+        let mut state = 3u64;
+        let mut bytes = |n: usize| -> Vec<u8> {
+            (0..n)
+                .map(|_| {
+                    state = crate::seed::splitmix64(state);
+                    (state >> 56) as u8
+                })
+                .collect()
+        };
+        let (w, h) = (67u32, 41u32);
+        let n = (w * h) as usize;
+        let images = [
+            DynamicImage::ImageLuma8(ImageBuffer::from_raw(w, h, bytes(n)).unwrap()),
+            DynamicImage::ImageLumaA8(ImageBuffer::from_raw(w, h, bytes(2 * n)).unwrap()),
+            DynamicImage::ImageRgb8(ImageBuffer::from_raw(w, h, bytes(3 * n)).unwrap()),
+            DynamicImage::ImageRgba8(ImageBuffer::from_raw(w, h, bytes(4 * n)).unwrap()),
+        ];
+        for luminance in [Luminance::Srgb, Luminance::Linear] {
+            for img in &images {
+                let generic: Vec<f32> =
+                    img.to_rgba16().pixels().map(|px| pixel_luminance(px.0, luminance)).collect();
+                let direct = luminance_of(img.clone(), luminance);
+                assert!(
+                    direct.iter().zip(&generic).all(|(a, b)| a.to_bits() == b.to_bits()) && direct.len() == n,
+                    "{:?} {luminance:?}",
+                    img.color()
+                );
+            }
+        }
+        let mut other = images[2].to_rgb8();
+        other.get_pixel_mut(5, 7).0[1] ^= 0x40;
+        let changed = luminance_of(DynamicImage::ImageRgb8(other), Luminance::Srgb);
+        assert_ne!(changed, luminance_of(images[2].clone(), Luminance::Srgb));
+    }
 
     /// A side of 2³² pixels is refused before anything is allocated (pixels are found
     /// through u32); a grid whose sides fit is built (control), and reads its far corner at

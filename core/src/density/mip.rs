@@ -6,6 +6,8 @@
 //! and stores their maximum, minimum and sum. The top level is 1×1. Memory: the level-0 grid
 //! again (three f32 per texel on levels ≥ 1).
 
+use rayon::prelude::*;
+
 /// One level above the base: maximum, minimum and sum of the covered pixels.
 #[derive(Clone, Debug, PartialEq)]
 struct Level {
@@ -57,7 +59,9 @@ impl MipPyramid {
                     Some(l) => (&l.max, &l.min, &l.sum),
                     None => (&base, &base, &base),
                 };
-                for j in 0..nh {
+                // Rows in parallel: each output row from its own two input rows, the same
+                // operations in the same order whatever the thread count.
+                let row = |j: usize, max: &mut [f32], min: &mut [f32], sum: &mut [f32]| {
                     for i in 0..nw {
                         let (mut mx, mut mn, mut s) = (0f32, f32::INFINITY, 0f64);
                         for (dj, di) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
@@ -68,11 +72,16 @@ impl MipPyramid {
                                 s += f64::from(psum[y * w + x]);
                             }
                         }
-                        max[j * nw + i] = mx;
-                        min[j * nw + i] = mn;
-                        sum[j * nw + i] = s as f32;
+                        max[i] = mx;
+                        min[i] = mn;
+                        sum[i] = s as f32;
                     }
-                }
+                };
+                max.par_chunks_mut(nw)
+                    .zip(min.par_chunks_mut(nw))
+                    .zip(sum.par_chunks_mut(nw))
+                    .enumerate()
+                    .for_each(|(j, ((max, min), sum))| row(j, max, min, sum));
             }
             levels.push(Level { width: nw, height: nh, max, min, sum });
             (w, h) = (nw, nh);

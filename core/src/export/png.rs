@@ -98,36 +98,63 @@ pub fn render_png(
     let fit = PageFit::new(options.domain, &options.page)?;
     let px_per_mm = options.dpi / MM_PER_INCH;
     let (wu, hu) = (w as usize, h as usize);
-    // Ink on 8 bits, 255 = full; turned into grey at the end.
-    let mut ink = vec![0u8; wu * hu];
-    for (&p, &r_mm) in points.iter().zip(radii_mm) {
-        let c = fit.page_from_domain(p) * px_per_mm;
-        let r = r_mm * px_per_mm;
-        if r <= 0.0 {
-            continue;
-        }
-        let cols = pixel_span(c.x - r, c.x + r, wu);
-        let rows = pixel_span(c.y - r, c.y + r, hu);
-        let r2 = r * r;
-        for row in rows {
-            let (y0, y1) = (row as f64 - c.y, row as f64 + 1.0 - c.y);
-            let line = &mut ink[row * wu..(row + 1) * wu];
-            for col in cols.clone() {
-                let (x0, x1) = (col as f64 - c.x, col as f64 + 1.0 - c.x);
-                let near = DVec2::new(nearest_to_zero(x0, x1), nearest_to_zero(y0, y1));
-                if near.length_squared() >= r2 {
-                    continue;
-                }
-                let far = DVec2::new(x0.abs().max(x1.abs()), y0.abs().max(y1.abs()));
-                let coverage =
-                    if far.length_squared() <= r2 { 1.0 } else { disc_rect_area(r, x0, x1, y0, y1) };
-                let old = f64::from(line[col]);
-                line[col] = (old + coverage.clamp(0.0, 1.0) * (255.0 - old)).round() as u8;
-            }
+    // Ink on 8 bits, 255 = full; turned into grey at the end. Bands of rows in parallel,
+    // each drawing the dots that reach it in input order, so every pixel composites its dots
+    // in the same order (the same bytes) whatever the thread count.
+    struct Dot {
+        c: DVec2,
+        r: f64,
+        cols: std::ops::Range<usize>,
+        rows: std::ops::Range<usize>,
+    }
+    let dots: Vec<Dot> = points
+        .iter()
+        .zip(radii_mm)
+        .filter_map(|(&p, &r_mm)| {
+            let c = fit.page_from_domain(p) * px_per_mm;
+            let r = r_mm * px_per_mm;
+            (r > 0.0).then(|| Dot {
+                c,
+                r,
+                cols: pixel_span(c.x - r, c.x + r, wu),
+                rows: pixel_span(c.y - r, c.y + r, hu),
+            })
+        })
+        .collect();
+    const BAND: usize = 64;
+    let bands = hu.div_ceil(BAND);
+    let mut reach: Vec<Vec<u32>> = vec![Vec::new(); bands];
+    for (i, d) in dots.iter().enumerate() {
+        if !d.rows.is_empty() {
+            (d.rows.start / BAND..=(d.rows.end - 1) / BAND).for_each(|b| reach[b].push(i as u32));
         }
     }
-    for v in &mut ink {
-        *v = 255 - *v;
+    let mut ink = vec![0u8; wu * hu];
+    {
+        use rayon::prelude::*;
+        ink.par_chunks_mut(BAND * wu).zip(&reach).enumerate().for_each(|(band, (ink, reach))| {
+            let first = band * BAND;
+            for d in reach.iter().map(|&i| &dots[i as usize]) {
+                let (c, r, r2) = (d.c, d.r, d.r * d.r);
+                for row in d.rows.start.max(first)..d.rows.end.min(first + BAND) {
+                    let (y0, y1) = (row as f64 - c.y, row as f64 + 1.0 - c.y);
+                    let line = &mut ink[(row - first) * wu..(row - first + 1) * wu];
+                    for col in d.cols.clone() {
+                        let (x0, x1) = (col as f64 - c.x, col as f64 + 1.0 - c.x);
+                        let near = DVec2::new(nearest_to_zero(x0, x1), nearest_to_zero(y0, y1));
+                        if near.length_squared() >= r2 {
+                            continue;
+                        }
+                        let far = DVec2::new(x0.abs().max(x1.abs()), y0.abs().max(y1.abs()));
+                        let coverage =
+                            if far.length_squared() <= r2 { 1.0 } else { disc_rect_area(r, x0, x1, y0, y1) };
+                        let old = f64::from(line[col]);
+                        line[col] = (old + coverage.clamp(0.0, 1.0) * (255.0 - old)).round() as u8;
+                    }
+                }
+            }
+            ink.iter_mut().for_each(|v| *v = 255 - *v);
+        });
     }
     Ok(image::GrayImage::from_raw(w, h, ink).expect("the buffer has w·h pixels"))
 }

@@ -22,6 +22,7 @@ use super::page::{Page, PageFit, check_dots};
 use crate::DVec2;
 use crate::atomic_write::write_atomically;
 use crate::points::Domain;
+use crate::points::number_text::push_fixed2;
 
 /// How dots are drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -83,6 +84,19 @@ pub struct SvgReport {
     pub borders: usize,
 }
 
+/// `dot(i, out)` for every index of `order`, in parallel chunks of 8 192, in order.
+fn format_chunks(order: &[usize], dot: impl Fn(usize, &mut Vec<u8>) + Sync) -> Vec<Vec<u8>> {
+    use rayon::prelude::*;
+    order
+        .par_chunks(8192)
+        .map(|chunk| {
+            let mut out = Vec::with_capacity(chunk.len() * 48);
+            chunk.iter().for_each(|&i| dot(i, &mut out));
+            out
+        })
+        .collect()
+}
+
 /// Escapes text for an XML comment (no `--`).
 fn comment_safe(s: &str) -> String {
     s.replace("--", "- -").replace(['<', '>'], "")
@@ -129,22 +143,24 @@ pub fn write_svg(
     }
     let _ = writeln!(s, "-->");
     let colour = comment_safe(&options.colour).replace('"', "");
-    match options.style {
+    // The dots: formatted in parallel chunks (two decimals without std's formatting
+    // machinery, the same bytes), joined in order.
+    let dots: Vec<Vec<u8>> = match options.style {
         DotStyle::Circle => {
             let _ = writeln!(
                 s,
                 r#"<g inkscape:groupmode="layer" inkscape:label="1 stipples" fill="{colour}" stroke="none">"#
             );
-            for &i in &order {
+            format_chunks(&order, |i, out| {
                 let p = page_pts[i];
-                let _ = writeln!(
-                    s,
-                    r#"<circle cx="{:.2}" cy="{:.2}" r="{:.2}"/>"#,
-                    p.x,
-                    p.y,
-                    radii_mm[i].max(0.005)
-                );
-            }
+                out.extend_from_slice(br#"<circle cx=""#);
+                push_fixed2(out, p.x);
+                out.extend_from_slice(br#"" cy=""#);
+                push_fixed2(out, p.y);
+                out.extend_from_slice(br#"" r=""#);
+                push_fixed2(out, radii_mm[i].max(0.005));
+                out.extend_from_slice(b"\"/>\n");
+            })
         }
         DotStyle::Plotter { sides } => {
             let sides = sides.max(3);
@@ -153,24 +169,40 @@ pub fn write_svg(
                 r#"<g inkscape:groupmode="layer" inkscape:label="1 stipples" fill="none" stroke="{colour}" stroke-width="{:.2}" stroke-linejoin="round">"#,
                 options.pen_mm
             );
-            for &i in &order {
-                let (p, r) = (page_pts[i], radii_mm[i].max(0.01));
-                let _ = write!(s, r#"<path d="M{:.2},{:.2}"#, p.x + r, p.y);
-                for k in 1..sides {
+            let turns: Vec<(f64, f64)> = (1..sides)
+                .map(|k| {
                     let t = std::f64::consts::TAU * f64::from(k) / f64::from(sides);
-                    let _ = write!(s, "L{:.2},{:.2}", p.x + r * t.cos(), p.y + r * t.sin());
+                    (t.cos(), t.sin())
+                })
+                .collect();
+            format_chunks(&order, |i, out| {
+                let (p, r) = (page_pts[i], radii_mm[i].max(0.01));
+                out.extend_from_slice(br#"<path d="M"#);
+                push_fixed2(out, p.x + r);
+                out.push(b',');
+                push_fixed2(out, p.y);
+                for &(cos, sin) in &turns {
+                    out.push(b'L');
+                    push_fixed2(out, p.x + r * cos);
+                    out.push(b',');
+                    push_fixed2(out, p.y + r * sin);
                 }
-                let _ = writeln!(s, r#"Z"/>"#);
-            }
+                out.extend_from_slice(b"Z\"/>\n");
+            })
         }
-    }
+    };
+    let head = std::mem::take(&mut s);
     let _ = writeln!(s, "</g>");
     let borders = match &options.borders {
         Some(b) => write_borders(&mut s, b, &fit, options.domain),
         None => 0,
     };
     let _ = writeln!(s, "</svg>");
-    write_atomically(path, |f| f.write_all(s.as_bytes()))?;
+    write_atomically(path, |f| {
+        f.write_all(head.as_bytes())?;
+        dots.iter().try_for_each(|chunk| f.write_all(chunk))?;
+        f.write_all(s.as_bytes())
+    })?;
     Ok(SvgReport {
         dots: n,
         pen_up_mm: travel(&page_pts, &order),

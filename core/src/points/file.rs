@@ -27,6 +27,7 @@ use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
+use super::number_text::NumberText;
 use crate::DVec2;
 
 /// Magic bytes opening a binary point file.
@@ -203,56 +204,111 @@ fn write_atomically(
         .map_err(|source| PointFileError::Io { path: path.to_owned(), source })
 }
 
-/// Writes a CSV point file. `columns` names the columns (the first two must be `x`, `y`);
-/// `rows` yields one slice of `columns.len()` values per point. Values are written in the
-/// shortest form that round-trips exactly.
-pub fn write_points_csv<'a>(
+/// Points per chunk formatted by one task of [`write_points_csv`] and
+/// [`write_points_binary`].
+const CHUNK_POINTS: usize = 16_384;
+/// Chunks formatted before they are written: what bounds the memory a writer holds
+/// (about 16 MB of text for five columns), whatever the count.
+const BATCH_CHUNKS: usize = 16;
+
+/// The encoded bytes of points `range`, chunk by chunk in parallel, each chunk
+/// `encode(point, row, out)` for its points in order (`row` holding the point's values from
+/// `fill`), passed to `write` in order, batch by batch.
+fn encode_chunks<T: Send>(
+    columns: usize,
+    count: usize,
+    fill: &(impl Fn(usize, &mut [f64]) + Sync),
+    encode: impl Fn(&[f64], &mut Vec<u8>) + Sync,
+    finish: impl Fn(&[u8]) -> T + Sync,
+    mut write: impl FnMut(Vec<u8>, T) -> io::Result<()>,
+) -> io::Result<()> {
+    use rayon::prelude::*;
+    let chunks = count.div_ceil(CHUNK_POINTS);
+    for batch in (0..chunks).step_by(BATCH_CHUNKS) {
+        let parts: Vec<(Vec<u8>, T)> = (batch..chunks.min(batch + BATCH_CHUNKS))
+            .into_par_iter()
+            .map(|chunk| {
+                let points = chunk * CHUNK_POINTS..count.min((chunk + 1) * CHUNK_POINTS);
+                let mut out = Vec::with_capacity(points.len() * columns * 12);
+                let mut row = vec![0.0; columns];
+                for i in points {
+                    fill(i, &mut row);
+                    encode(&row, &mut out);
+                }
+                let extra = finish(&out);
+                (out, extra)
+            })
+            .collect();
+        for (bytes, extra) in parts {
+            write(bytes, extra)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes a CSV point file of `count` points, atomically. `columns` names the columns (the
+/// first two must be `x`, `y`); `fill(i, row)` puts point `i`'s values into `row` (one per
+/// column). Values are written in the shortest form that round-trips exactly
+/// ([`super::number_text`]), formatted in parallel chunks and written in order through one
+/// buffered file: the same bytes for any thread count.
+pub fn write_points_csv(
     path: &Path,
     columns: &[&str],
-    rows: impl IntoIterator<Item = &'a [f64]>,
+    count: usize,
+    fill: impl Fn(usize, &mut [f64]) + Sync,
 ) -> Result<(), PointFileError> {
     assert!(columns.len() >= 2 && columns[0] == "x" && columns[1] == "y", "columns must start with x, y");
     write_atomically(path, |w| {
         writeln!(w, "{}", columns.join(","))?;
-        for row in rows {
-            let mut first = true;
-            for v in row {
-                if !first {
-                    w.write_all(b",")?;
+        let encode = |row: &[f64], out: &mut Vec<u8>| {
+            let mut text = NumberText::new();
+            for (k, &v) in row.iter().enumerate() {
+                if k > 0 {
+                    out.push(b',');
                 }
-                first = false;
-                write!(w, "{v}")?;
+                text.push(out, v);
             }
-            w.write_all(b"\n")?;
-        }
-        Ok(())
+            out.push(b'\n');
+        };
+        encode_chunks(columns.len(), count, &fill, encode, |_| (), |bytes, ()| w.write_all(&bytes))
     })
 }
 
-/// Writes a binary point file (format described in the module doc).
-pub fn write_points_binary<'a>(
+/// Writes a binary point file of `count` points (format described in the module doc),
+/// atomically; `columns` and `fill` as for [`write_points_csv`]. Encoded and checksummed in
+/// parallel chunks (CRC-32 combined in order), streamed to the file.
+pub fn write_points_binary(
     path: &Path,
     columns: &[&str],
-    rows: impl ExactSizeIterator<Item = &'a [f64]>,
+    count: usize,
+    fill: impl Fn(usize, &mut [f64]) + Sync,
 ) -> Result<(), PointFileError> {
     assert!(columns.len() >= 2 && columns[0] == "x" && columns[1] == "y", "columns must start with x, y");
     let names = columns.join(",");
-    let mut buf = Vec::with_capacity(32 + names.len() + rows.len() * columns.len() * 8);
-    buf.extend_from_slice(MAGIC);
-    buf.extend_from_slice(&VERSION.to_le_bytes());
-    buf.extend_from_slice(&(columns.len() as u32).to_le_bytes());
-    buf.extend_from_slice(&(rows.len() as u64).to_le_bytes());
-    buf.extend_from_slice(&(names.len() as u32).to_le_bytes());
-    buf.extend_from_slice(names.as_bytes());
-    for row in rows {
-        assert_eq!(row.len(), columns.len(), "row length must match the columns");
-        for v in row {
-            buf.extend_from_slice(&v.to_le_bytes());
-        }
-    }
-    let crc = crc32fast::hash(&buf);
-    buf.extend_from_slice(&crc.to_le_bytes());
-    write_atomically(path, |w| w.write_all(&buf))
+    let mut header = Vec::with_capacity(28 + names.len());
+    header.extend_from_slice(MAGIC);
+    header.extend_from_slice(&VERSION.to_le_bytes());
+    header.extend_from_slice(&(columns.len() as u32).to_le_bytes());
+    header.extend_from_slice(&(count as u64).to_le_bytes());
+    header.extend_from_slice(&(names.len() as u32).to_le_bytes());
+    header.extend_from_slice(names.as_bytes());
+    write_atomically(path, |w| {
+        let mut crc = crc32fast::Hasher::new();
+        crc.update(&header);
+        w.write_all(&header)?;
+        let encode =
+            |row: &[f64], out: &mut Vec<u8>| row.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+        let hash = |bytes: &[u8]| {
+            let mut h = crc32fast::Hasher::new();
+            h.update(bytes);
+            h
+        };
+        encode_chunks(columns.len(), count, &fill, encode, hash, |bytes, h| {
+            crc.combine(&h);
+            w.write_all(&bytes)
+        })?;
+        w.write_all(&crc.finalize().to_le_bytes())
+    })
 }
 
 #[cfg(test)]
@@ -278,14 +334,65 @@ mod tests {
         vec![[0.1, 0.2, 1.0], [0.30000000000000004, 1e-300, 2.0], [0.999999999999, 0.5, 3.0]]
     }
 
+    /// The writers' `fill` for `rows`.
+    fn fill(rows: &[[f64; 3]]) -> impl Fn(usize, &mut [f64]) + Sync + '_ {
+        move |i, row| row.copy_from_slice(&rows[i])
+    }
+
+    /// Many chunks (more than one batch): every value read back exactly, in order, and the
+    /// same bytes with 1 and 2 threads; control: another value changes the bytes.
+    #[test]
+    fn chunked_writes_round_trip_and_do_not_depend_on_the_thread_count() {
+        let dir = Scratch::new("chunks");
+        let count = CHUNK_POINTS * (BATCH_CHUNKS + 1) + 17;
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let rows: Vec<[f64; 3]> = (0..count)
+            .map(|i| {
+                rng = crate::seed::splitmix64(rng);
+                [(rng >> 11) as f64 / (1u64 << 53) as f64, f64::from_bits(rng >> 2), (i % 37) as f64]
+            })
+            .map(|[x, y, r]| [x, if y.is_finite() { y } else { 0.5 }, r])
+            .collect();
+        let mut files = Vec::new();
+        for (threads, name) in [(1, "a"), (2, "b")] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            for ext in ["csv", "thp"] {
+                let path = dir.0.join(format!("{name}.{ext}"));
+                pool.install(|| {
+                    if ext == "csv" {
+                        write_points_csv(&path, &["x", "y", "r"], count, fill(&rows))
+                    } else {
+                        write_points_binary(&path, &["x", "y", "r"], count, fill(&rows))
+                    }
+                })
+                .unwrap();
+                let back = read_points(&path).unwrap();
+                assert_eq!(back.len(), count);
+                assert!(
+                    back.iter()
+                        .zip(&rows)
+                        .all(|(p, r)| p.x.to_bits() == r[0].to_bits() && p.y.to_bits() == r[1].to_bits()),
+                    "{ext}"
+                );
+                files.push(fs::read(&path).unwrap());
+            }
+        }
+        assert!(files[0] == files[2] && files[1] == files[3], "the thread count changed the bytes");
+        let mut other = rows.clone();
+        other[count - 1][0] = 0.25;
+        let path = dir.0.join("c.csv");
+        write_points_csv(&path, &["x", "y", "r"], count, fill(&other)).unwrap();
+        assert!(fs::read(&path).unwrap() != files[0]);
+    }
+
     #[test]
     fn csv_and_binary_round_trip_exactly() {
         let dir = Scratch::new("rt");
         let rows = sample_rows();
         let csv = dir.0.join("p.csv");
         let bin = dir.0.join("p.thp");
-        write_points_csv(&csv, &["x", "y", "r"], rows.iter().map(|r| r.as_slice())).unwrap();
-        write_points_binary(&bin, &["x", "y", "r"], rows.iter().map(|r| r.as_slice())).unwrap();
+        write_points_csv(&csv, &["x", "y", "r"], rows.len(), fill(&rows)).unwrap();
+        write_points_binary(&bin, &["x", "y", "r"], rows.len(), fill(&rows)).unwrap();
         let expect: Vec<DVec2> = rows.iter().map(|r| DVec2::new(r[0], r[1])).collect();
         assert_eq!(read_points(&csv).unwrap(), expect);
         assert_eq!(read_points(&bin).unwrap(), expect);
@@ -298,7 +405,7 @@ mod tests {
         let dir = Scratch::new("dmg");
         let bin = dir.0.join("p.thp");
         let rows = sample_rows();
-        write_points_binary(&bin, &["x", "y", "r"], rows.iter().map(|r| r.as_slice())).unwrap();
+        write_points_binary(&bin, &["x", "y", "r"], rows.len(), fill(&rows)).unwrap();
         let good = fs::read(&bin).unwrap();
         // Control: the untouched file reads.
         assert!(read_points(&bin).is_ok());
@@ -342,7 +449,7 @@ mod tests {
         let dir = Scratch::new("fail");
         let target = dir.0.join("missing-folder").join("p.csv");
         let rows = sample_rows();
-        assert!(write_points_csv(&target, &["x", "y", "r"], rows.iter().map(|r| r.as_slice())).is_err());
+        assert!(write_points_csv(&target, &["x", "y", "r"], rows.len(), fill(&rows)).is_err());
         assert!(!target.exists());
         assert_eq!(fs::read_dir(&dir.0).unwrap().count(), 0, "a temporary file was left behind");
     }

@@ -8,6 +8,7 @@
 
 mod domain;
 mod file;
+pub mod number_text;
 
 pub use domain::Domain;
 pub use file::{

@@ -63,9 +63,10 @@ fn plot(name: &str, sets: &[Vec<DVec2>], refs: &[&str]) {
     let mut args = vec!["spectrum".to_string()];
     for (i, set) in sets.iter().enumerate() {
         let path = dir.join(format!("{name}.{i}.thp"));
-        let rows: Vec<[f64; 2]> = set.iter().map(|p| [p.x, p.y]).collect();
-        trihex::points::write_points_binary(&path, &["x", "y"], rows.iter().map(|r| r.as_slice()))
-            .expect("points");
+        trihex::points::write_points_binary(&path, &["x", "y"], set.len(), |i, row| {
+            row.copy_from_slice(&set[i].to_array())
+        })
+        .expect("points");
         args.push(path.to_string_lossy().into_owned());
     }
     let csv = dir.join(format!("{name}.csv"));
