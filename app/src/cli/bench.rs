@@ -8,8 +8,10 @@
 //! - [`cases`]: the densities (uniform, image files, the sparse page and its dense twin).
 //! - [`measure`]: (method, density, N) cases, timed interleaved, and their errors.
 //! - [`report`]: rows, text tables, CSV and JSON.
+//! - [`e2e`]: `--e2e`, the user's whole job phase by phase.
 
 mod cases;
+mod e2e;
 mod lut;
 mod measure;
 mod report;
@@ -126,6 +128,12 @@ pub struct Args {
     /// measures a table's layout and size (speed), not its quality. Not with --lut.
     #[arg(long, value_name = "DESIGN", value_enum, conflicts_with = "lut")]
     lut_proxy: Option<lut::ProxyDesign>,
+    /// Time the user's whole job instead, phase by phase, for each image and size (default
+    /// 1e5,1e6): decode, density build, table load (--lut FILE or a shipped name; default
+    /// the shipped blue, decoded as at start-up), walk, and writing CSV, .thp and SVG.
+    /// --reps, --images, --sizes, --json and --csv apply.
+    #[arg(long, conflicts_with_all = ["lut_proxy", "quick", "no_sparse"])]
+    e2e: bool,
 }
 
 /// Parses a point count ([`super::count_arg::parse_count`]: an integer, or a number like
@@ -141,6 +149,9 @@ fn parse_count(text: &str) -> Result<usize, String> {
 /// Runs `trihex bench`.
 pub fn run(args: &Args) -> Result<()> {
     let reps = args.reps.unwrap_or(if args.quick { QUICK_REPS } else { REPS }) as usize;
+    if args.e2e {
+        return run_e2e(args, reps);
+    }
     let (uniform_sizes, image_sizes) = match (&args.sizes, args.quick) {
         (Some(s), _) => (sorted(s), sorted(s)),
         (None, true) => (QUICK_SIZES.to_vec(), QUICK_SIZES.to_vec()),
@@ -299,6 +310,47 @@ fn sparse_versus_dense(
 /// The target of `case` without baselines or errors.
 fn timing_only(case: &ImageCase) -> Target<'_, trihex::density::ImageDensity> {
     Target { name: &case.name, density: &case.density, grid: None, errors: Errors::None }
+}
+
+/// `--e2e`: [`e2e::run`], reported as a table, JSON (`{"e2e": [rows]}`) or CSV.
+fn run_e2e(args: &Args, reps: usize) -> Result<()> {
+    let files = cases::image_files(&args.images)?;
+    let sizes = args.sizes.clone().map_or_else(|| vec![100_000, 1_000_000], |s| sorted(&s));
+    let library = args.tiling.library()?;
+    let rows = e2e::run(&files, &sizes, reps, &args.lut, library)?;
+    if let Some(path) = &args.csv {
+        let mut text = String::from("image,width,height,n,points,threads,");
+        text.push_str(&e2e::PHASES.map(|p| format!("{p}_ms")).join(","));
+        text.push_str(",to_csv_ms,walk_points_per_s\n");
+        for r in &rows {
+            text.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                r.image,
+                r.pixels[0],
+                r.pixels[1],
+                r.n,
+                r.points,
+                r.threads,
+                r.decode_ms,
+                r.density_ms,
+                r.table_ms,
+                r.walk_ms,
+                r.csv_ms,
+                r.thp_ms,
+                r.svg_ms,
+                r.to_csv_ms,
+                r.walk_points_per_s
+            ));
+        }
+        trihex::atomic_write::write_atomically(path, |w| std::io::Write::write_all(w, text.as_bytes()))
+            .with_context(|| format!("--csv {}", path.display()))?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "e2e": rows }))?);
+    } else {
+        print!("{}", e2e::table(&rows));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -325,8 +325,15 @@ fn label_text(h: &Harness<'_, TrihexApp>, needle: &str) -> Option<String> {
     })
 }
 
-/// Frames of a sweep test: at most this many, 20 ms apart (debug builds measure slowly).
-const SWEEP_FRAMES: usize = 6000;
+/// How long a sweep test waits for its job, in frames 20 ms apart: a deadline, not a frame
+/// count, so a loaded machine (a build beside the tests, a busy CI host: a count of the sweep
+/// then takes many times longer in a debug build) only makes it slower, not failing.
+const SWEEP_WAIT: Duration = Duration::from_secs(900);
+
+/// Whether the wait that started at `start` may go on.
+fn waiting(start: std::time::Instant) -> bool {
+    start.elapsed() < SWEEP_WAIT
+}
 
 #[test]
 fn the_quality_sweep_measures_the_table_against_none() {
@@ -341,7 +348,8 @@ fn the_quality_sweep_measures_the_table_against_none() {
     }
     h.get_by_label("Run sweep").click();
     let mut summary = None;
-    for _ in 0..SWEEP_FRAMES {
+    let start = std::time::Instant::now();
+    while waiting(start) {
         h.step();
         summary = label_text(&h, "counts miss a");
         if summary.is_some() {
@@ -377,7 +385,8 @@ fn the_quality_sweep_can_be_cancelled() {
     assert!(label_text(&h, "of 16 counts").is_some(), "the progress bar counts the plan");
     // Cancelled once a count is done: the cancel is seen between counts, not only before the
     // first.
-    for _ in 0..SWEEP_FRAMES {
+    let start = std::time::Instant::now();
+    while waiting(start) {
         h.step();
         if label_text(&h, "of 16 counts").is_some_and(|t| !t.starts_with("0 of")) {
             break;
@@ -386,7 +395,8 @@ fn the_quality_sweep_can_be_cancelled() {
     }
     h.get_by_label("Cancel sweep").click();
     let mut note = None;
-    for _ in 0..SWEEP_FRAMES {
+    let start = std::time::Instant::now();
+    while waiting(start) {
         h.step();
         note = label_text(&h, "sweep cancelled");
         if note.is_some() {

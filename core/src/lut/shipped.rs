@@ -106,6 +106,17 @@ pub fn load(name: &str, library_in_use: &RuleLibrary) -> Result<&'static OffsetL
     table.as_ref().map_err(|reason| ShippedError::Damaged { name: shipped.name, reason: reason.clone() })
 }
 
+/// The shipped table `name` decoded now from the embedded bytes, not kept: what start-up
+/// pays for it (`trihex bench --e2e`). [`load`] is the one to sample with.
+pub fn decode_uncached(name: &str, library_in_use: &RuleLibrary) -> Result<OffsetLut, ShippedError> {
+    let shipped = find(name).ok_or_else(|| ShippedError::Unknown { name: name.to_string() })?;
+    load(name, library_in_use)?; // the same checks of the tiling (and the cached copy)
+    let default =
+        library(LibraryKey::default()).map_err(|_| ShippedError::OtherTiling { name: shipped.name })?;
+    decode_embedded(default, shipped.bytes)
+        .map_err(|e| ShippedError::Damaged { name: shipped.name, reason: e.to_string() })
+}
+
 fn find(name: &str) -> Option<&'static Shipped> {
     let name = name.trim();
     SHIPPED.iter().find(|s| s.name.eq_ignore_ascii_case(name))

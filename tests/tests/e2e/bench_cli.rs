@@ -210,3 +210,57 @@ fn a_missing_lut_file_fails_before_measuring_naming_the_file() {
     assert_refused(&trihex(&["bench", "--lut", "x.thl", "--lut-proxy", "shape"]), "--lut with --lut-proxy");
     assert_refused(&trihex(&["bench", "--lut-proxy", "fine"]), "unknown proxy design");
 }
+
+/// `bench --e2e`: one row per (image, N) with every phase timed (positive, finite), the walk's
+/// points near N, and the CSV's columns; the control: a table file that is not one is refused
+/// before anything is timed, naming the file.
+#[test]
+fn e2e_times_every_phase_of_the_job() {
+    let dir = tempfile::tempdir().unwrap();
+    let camera = workspace_root().join("resources/images/camera.png");
+    let csv = dir.path().join("e2e.csv");
+    let args = ["bench", "--e2e", "--reps", "1", "--sizes", "2e3,2e4", "--images"];
+    let out =
+        trihex(&[&args[..], &[camera.to_str().unwrap(), "--json", "--csv", csv.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    let rows = json["e2e"].as_array().expect("rows");
+    assert_eq!(rows.len(), 2);
+    for (row, n) in rows.iter().zip([2_000.0, 20_000.0]) {
+        assert_eq!(row["image"], "camera.png");
+        assert_eq!(row["n"].as_f64(), Some(n));
+        let points = row["points"].as_f64().unwrap();
+        assert!((points / n - 1.0).abs() < 0.05, "{points} points for {n}");
+        for key in
+            ["decode_ms", "density_ms", "table_ms", "walk_ms", "csv_ms", "thp_ms", "svg_ms", "to_csv_ms"]
+        {
+            let v = row[key].as_f64().unwrap_or(f64::NAN);
+            assert!(v.is_finite() && v > 0.0, "{key} = {v}");
+        }
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some(
+            "image,width,height,n,points,threads,decode_ms,density_ms,table_ms,walk_ms,csv_ms,thp_ms,svg_ms,to_csv_ms,walk_points_per_s"
+        )
+    );
+    assert_eq!(lines.count(), 2);
+    // Control: a damaged table file.
+    let bad = dir.path().join("bad.thl");
+    std::fs::write(&bad, b"not a table").unwrap();
+    let out = trihex(&[
+        "bench",
+        "--e2e",
+        "--reps",
+        "1",
+        "--sizes",
+        "2e3",
+        "--lut",
+        bad.to_str().unwrap(),
+        "--images",
+        camera.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success() && stderr(&out).contains("bad.thl"), "{}", stderr(&out));
+}

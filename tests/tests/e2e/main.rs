@@ -4,6 +4,7 @@ mod bake_cli;
 mod baseline_cli;
 mod bench_cli;
 mod density_error_cli;
+mod golden_cli;
 mod lut_sweep;
 mod lut_targets;
 mod optimize_cli;
