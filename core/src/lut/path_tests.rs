@@ -242,3 +242,56 @@ fn sampling_with_paths_is_identical_for_one_and_two_threads_and_differs_from_per
     let per_parent = run(2, Transition::PerParent);
     assert_ne!(a.samples, per_parent.samples);
 }
+
+/// Damaged tables, resealed so the checksum passes and the parser behind it is reached: random
+/// bytes overwritten, the file cut or lengthened. Each decoding (run-time and embedded) either
+/// refuses the file with an error or gives a table whose every lookup (each row, rank and
+/// transition, at whole and fractional rank ranges, path sets included) returns finite offsets:
+/// never a panic. Control: the undamaged file decodes to the table.
+#[test]
+fn damaged_tables_are_refused_or_sound_never_a_panic() {
+    use proptest::prelude::*;
+    let table = tiny_with_paths();
+    let good = encode(lib(), table);
+    assert_eq!(&decode(lib(), &good).unwrap(), table);
+    let lambda = lib().subdivision().lambda() as usize;
+    let look_everywhere = |lut: &OffsetLut| {
+        let mut out = vec![DVec2::ZERO; lambda];
+        for parent in lut.design().parents(lib()).into_iter().take(60) {
+            for rho in [1.0, 1.5, 2.25, 3.75, 5.5, lambda as f64 - 0.5, lambda as f64] {
+                lut.offsets_at(parent, rho, &mut out);
+                assert!(out.iter().all(|o| o.is_finite()));
+                lut.path_offsets_at(parent, rho, 0.4, &mut out);
+                assert!(out.iter().all(|o| o.is_finite()));
+            }
+        }
+        assert!(lut.max_offset().is_finite());
+    };
+    let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config {
+        cases: 96,
+        ..Default::default()
+    });
+    let strategy = (
+        proptest::collection::vec((60usize..good.len() - 4, any::<u8>()), 1..6),
+        prop_oneof![Just(0i64), -40i64..0, 1i64..40],
+    );
+    runner
+        .run(&strategy, |(writes, resize)| {
+            let mut bytes = good.clone();
+            for (at, value) in writes {
+                bytes[at] = value;
+            }
+            let len = (bytes.len() as i64 + resize).max(64) as usize;
+            bytes.resize(len, 0x5a);
+            reseal(&mut bytes);
+            if let Ok(lut) = decode(lib(), &bytes) {
+                look_everywhere(&lut);
+            }
+            let embedded: &'static [u8] = Vec::leak(bytes);
+            if let Ok(lut) = super::file::decode_embedded(lib(), embedded) {
+                look_everywhere(&lut);
+            }
+            Ok(())
+        })
+        .unwrap();
+}
