@@ -323,23 +323,10 @@ fn run_e2e(args: &Args, reps: usize) -> Result<()> {
         text.push_str(&e2e::PHASES.map(|p| format!("{p}_ms")).join(","));
         text.push_str(",to_csv_ms,walk_points_per_s\n");
         for r in &rows {
+            let phases = r.phases().map(|v| v.to_string()).join(",");
             text.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                r.image,
-                r.pixels[0],
-                r.pixels[1],
-                r.n,
-                r.points,
-                r.threads,
-                r.decode_ms,
-                r.density_ms,
-                r.table_ms,
-                r.walk_ms,
-                r.csv_ms,
-                r.thp_ms,
-                r.svg_ms,
-                r.to_csv_ms,
-                r.walk_points_per_s
+                "{},{},{},{},{},{},{phases},{},{}\n",
+                r.image, r.pixels[0], r.pixels[1], r.n, r.points, r.threads, r.to_csv_ms, r.walk_points_per_s
             ));
         }
         trihex::atomic_write::write_atomically(path, |w| std::io::Write::write_all(w, text.as_bytes()))

@@ -187,17 +187,16 @@ fn parse_window(v: &[f64]) -> Result<Rect> {
     Ok(Rect::square(DVec2::new(*x0, *y0), *w)?)
 }
 
-/// Writes adaptive samples: `x,y,radius,level,rank` (binary for `.thp`), atomically,
-/// formatted straight from the samples.
+/// The columns of `sample -o`'s point files.
+pub const SAMPLE_COLUMNS: [&str; 5] = ["x", "y", "radius", "level", "rank"];
+
+/// One sample's values in [`SAMPLE_COLUMNS`] order.
+pub fn sample_row(s: &Sample) -> [f64; 5] {
+    [s.position.x, s.position.y, f64::from(s.radius), f64::from(s.level), f64::from(s.rank)]
+}
+
+/// Writes adaptive samples: [`SAMPLE_COLUMNS`] (binary for `.thp`), atomically, formatted
+/// straight from the samples.
 fn write_samples(path: &std::path::Path, samples: &[Sample]) -> Result<()> {
-    write_rows(path, &["x", "y", "radius", "level", "rank"], samples.len(), |i, row| {
-        let s = &samples[i];
-        row.copy_from_slice(&[
-            s.position.x,
-            s.position.y,
-            f64::from(s.radius),
-            f64::from(s.level),
-            f64::from(s.rank),
-        ]);
-    })
+    write_rows(path, &SAMPLE_COLUMNS, samples.len(), |i, row| row.copy_from_slice(&sample_row(&samples[i])))
 }

@@ -91,6 +91,26 @@ pub fn bytes(name: &str) -> Option<&'static [u8]> {
 /// The shipped table `name` (any case), decoded and validated on first use, for `library`,
 /// which must be the default tiling's.
 pub fn load(name: &str, library_in_use: &RuleLibrary) -> Result<&'static OffsetLut, ShippedError> {
+    let (shipped, default) = shipped_for(name, library_in_use)?;
+    let table =
+        shipped.table.get_or_init(|| decode_embedded(default, shipped.bytes).map_err(|e| e.to_string()));
+    table.as_ref().map_err(|reason| ShippedError::Damaged { name: shipped.name, reason: reason.clone() })
+}
+
+/// The shipped table `name` decoded now from the embedded bytes, not kept: what start-up
+/// pays for it (`trihex bench --e2e`). [`load`] is the one to sample with.
+pub fn decode_uncached(name: &str, library_in_use: &RuleLibrary) -> Result<OffsetLut, ShippedError> {
+    let (shipped, default) = shipped_for(name, library_in_use)?;
+    decode_embedded(default, shipped.bytes)
+        .map_err(|e| ShippedError::Damaged { name: shipped.name, reason: e.to_string() })
+}
+
+/// The shipped table `name` and the default library it is baked for, if `library_in_use` is
+/// that library.
+fn shipped_for(
+    name: &str,
+    library_in_use: &RuleLibrary,
+) -> Result<(&'static Shipped, &'static RuleLibrary), ShippedError> {
     let shipped = find(name).ok_or_else(|| ShippedError::Unknown { name: name.to_string() })?;
     let default =
         library(LibraryKey::default()).map_err(|_| ShippedError::OtherTiling { name: shipped.name })?;
@@ -101,20 +121,7 @@ pub fn load(name: &str, library_in_use: &RuleLibrary) -> Result<&'static OffsetL
     if !same {
         return Err(ShippedError::OtherTiling { name: shipped.name });
     }
-    let table =
-        shipped.table.get_or_init(|| decode_embedded(default, shipped.bytes).map_err(|e| e.to_string()));
-    table.as_ref().map_err(|reason| ShippedError::Damaged { name: shipped.name, reason: reason.clone() })
-}
-
-/// The shipped table `name` decoded now from the embedded bytes, not kept: what start-up
-/// pays for it (`trihex bench --e2e`). [`load`] is the one to sample with.
-pub fn decode_uncached(name: &str, library_in_use: &RuleLibrary) -> Result<OffsetLut, ShippedError> {
-    let shipped = find(name).ok_or_else(|| ShippedError::Unknown { name: name.to_string() })?;
-    load(name, library_in_use)?; // the same checks of the tiling (and the cached copy)
-    let default =
-        library(LibraryKey::default()).map_err(|_| ShippedError::OtherTiling { name: shipped.name })?;
-    decode_embedded(default, shipped.bytes)
-        .map_err(|e| ShippedError::Damaged { name: shipped.name, reason: e.to_string() })
+    Ok((shipped, default))
 }
 
 fn find(name: &str) -> Option<&'static Shipped> {

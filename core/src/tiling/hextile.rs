@@ -374,18 +374,7 @@ impl Hextiling {
     /// cells of a border) next to other modifiers can isolate a centre cell, which validation
     /// reports.
     pub fn from_triplets(s: Subdivision, triplets: Vec<Triplet>) -> Result<Self, TilingError> {
-        if triplets.len() != s.class_count() {
-            return Err(TilingError::TripletCount { expected: s.class_count(), got: triplets.len() });
-        }
-        for (class, &t) in triplets.iter().enumerate() {
-            if t.n() != s.n() {
-                return Err(TilingError::WrongSideLength { expected: s.n(), triplet: t });
-            }
-            if !t.is_admissible() {
-                return Err(TilingError::NotAdmissible { class, triplet: t });
-            }
-        }
-        let tiling = Hextiling::build(s, triplets, Turn::Clockwise);
+        let tiling = Hextiling::from_trusted_triplets(s, triplets)?;
         tiling.validate()?;
         Ok(tiling)
     }

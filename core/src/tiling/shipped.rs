@@ -61,10 +61,14 @@ impl LibraryKey {
         Ok(Subdivision::from_lambda(self.lambda)?)
     }
 
+    /// The border shuffling of this key: regular, or the standard shuffle.
+    pub fn shuffle_mode(self) -> ShuffleMode {
+        if self.regular { ShuffleMode::Regular } else { ShuffleMode::STANDARD }
+    }
+
     /// The hextiling of this key.
     pub fn hextiling(self) -> Result<Hextiling, RuleError> {
-        let mode = if self.regular { ShuffleMode::Regular } else { ShuffleMode::STANDARD };
-        Ok(Hextiling::new(self.subdivision()?, mode)?)
+        Ok(Hextiling::new(self.subdivision()?, self.shuffle_mode())?)
     }
 
     /// The generation parameters of this key.
@@ -156,10 +160,10 @@ pub fn shipped_library(key: LibraryKey) -> Option<Result<RuleLibrary, LibraryFil
 fn decode_for_key(key: LibraryKey, bytes: &[u8]) -> Result<RuleLibrary, LibraryFileError> {
     let lib = decode_embedded(bytes)?;
     // The hextiling compared by its triplets, which alone build it (no tiling built here).
-    let mode = if key.regular { ShuffleMode::Regular } else { ShuffleMode::STANDARD };
     let same_tiling = key.subdivision().is_ok_and(|s| {
         s == lib.subdivision()
-            && Hextiling::triplets_of(s, mode).is_ok_and(|t| lib.hextiles().triplets() == t.as_slice())
+            && Hextiling::triplets_of(s, key.shuffle_mode())
+                .is_ok_and(|t| lib.hextiles().triplets() == t.as_slice())
     });
     if *lib.params() != key.params() || !same_tiling {
         return Err(LibraryFileError::KeyMismatch { key: key.to_string() });

@@ -17,11 +17,12 @@ use trihex::density::{Density, DensityMapping, ImageDensity, ImageLimits, Lumina
 use trihex::export::{DotStyle, Page, SvgOptions, write_svg};
 use trihex::lut::OffsetLut;
 use trihex::points::{write_points_binary, write_points_csv};
-use trihex::sampling::{Request, Sample, Sampler};
+use trihex::sampling::{Request, Sampler};
 use trihex::tiling::RuleLibrary;
 
 use super::timing::{median, timed};
 use crate::cli::lut_args;
+use crate::cli::sample::{SAMPLE_COLUMNS, sample_row};
 
 /// The phases, in the order of the job and of the report's columns.
 pub const PHASES: [&str; 7] = ["decode", "density", "table", "walk", "csv", "thp", "svg"];
@@ -57,6 +58,13 @@ pub struct E2eRow {
     pub to_csv_ms: f64,
     /// The walk's throughput, points per second.
     pub walk_points_per_s: f64,
+}
+
+impl E2eRow {
+    /// The phases' medians in [`PHASES`] order, milliseconds.
+    pub fn phases(&self) -> [f64; 7] {
+        [self.decode_ms, self.density_ms, self.table_ms, self.walk_ms, self.csv_ms, self.thp_ms, self.svg_ms]
+    }
 }
 
 /// The writers' folder under the system's temporary folder, removed with everything in it.
@@ -118,17 +126,8 @@ pub fn run(
                 let (table_ms, table) = timed(|| load_table(lut, library))?;
                 let (walk, sampling) = timed(|| Ok(sampler.sample(&density, &table, &Request::count(n))?))?;
                 let samples = &sampling.samples;
-                let columns = ["x", "y", "radius", "level", "rank"];
-                let fill = |i: usize, row: &mut [f64]| {
-                    let s: &Sample = &samples[i];
-                    row.copy_from_slice(&[
-                        s.position.x,
-                        s.position.y,
-                        f64::from(s.radius),
-                        f64::from(s.level),
-                        f64::from(s.rank),
-                    ]);
-                };
+                let columns = SAMPLE_COLUMNS;
+                let fill = |i: usize, row: &mut [f64]| row.copy_from_slice(&sample_row(&samples[i]));
                 let (csv, ()) =
                     timed(|| Ok(write_points_csv(&dir.0.join("p.csv"), &columns, samples.len(), fill)?))?;
                 let (thp, ()) =
